@@ -1,0 +1,155 @@
+// Configuration of every firl component: one plain struct per component, defaults equal to the
+// case study of DESIGN.md. YAML is read into these structs once, at the edge (config/load.cpp),
+// and validated there; code below the edge trusts them.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace firl::config {
+
+// One Gaussian phenomenon zeta(p) = amplitude * exp(-|p - c|^2 / (2 sigma^2)).
+struct PhenomenonConfig {
+  double center_x = 750.0;       // metres, used when center_uniform is empty
+  double center_y = 750.0;
+  std::vector<double> center_uniform;  // [lo, hi]: centre drawn uniform in [lo, hi]^2 per episode
+  double amplitude = 1.0;        // peak value A
+  double sigma = 100.0;          // metres
+  double speed = 0.0;            // m/s; > 0 moves in a straight line
+  double direction_deg = -1.0;   // heading of motion in degrees; < 0: uniform random per episode
+};
+
+struct WorldConfig {
+  uint32_t lattice_rows = 5;        // agents placed on a rows x cols lattice
+  uint32_t lattice_cols = 5;
+  double lattice_spacing = 200.0;   // metres between lattice points
+  double lattice_origin_x = 100.0;  // centre of the first lattice cell
+  double lattice_origin_y = 100.0;
+  double jitter = 12.5;             // uniform jitter on both axes, metres, new each episode
+  double comm_range = 300.0;        // 1-hop neighbourhood radius R, metres (self excluded)
+  double coverage_range = 75.0;     // omega: diameter of each agent's monitored disc, metres
+  double threshold = 0.18;          // tau: an agent is inside when zeta > tau
+  double dt = 1.0;                  // seconds per round
+  uint32_t headings = 18;           // action headings k * 360/headings degrees
+  std::vector<double> speeds = {0.0, 5.0, 10.0};  // m/s; action = heading * speeds.size() + speed
+  double coverage_cell = 1.0;       // raster cell for coverage, metres (<= 2 keeps error < 0.5 %)
+  double target_distance = 75.0;   // d*: reward's preferred nearest-neighbour distance, metres
+  std::vector<PhenomenonConfig> phenomena = {PhenomenonConfig{}};
+
+  uint32_t num_agents() const { return lattice_rows * lattice_cols; }
+  uint32_t num_actions() const { return headings * static_cast<uint32_t>(speeds.size()); }
+};
+
+struct EpisodeConfig {
+  uint32_t rounds = 200;      // rounds per episode (episodes end by time limit only)
+  uint32_t episodes = 100;    // training episodes / evaluation runs
+};
+
+// Which of the paper's three methods: FIRL (GNN on field features), GNN without field, MLP.
+enum class Method { kFirl, kGnn, kMlp };
+// Which feature vector f_v an agent builds.
+enum class FeatureSet { kFirl, kNoField };
+// How an agent chooses its action.
+enum class PolicyKind { kFieldFollowing, kLearned, kRandom };
+
+struct AgentConfig {
+  PolicyKind policy = PolicyKind::kLearned;  // learned: waits for weights; falls back to field-following until then
+  uint32_t neighbour_timeout_rounds = 3;     // a neighbour silent for more rounds drops out
+  double neighbour_timeout_s = 5.0;          // ... or for more seconds (asynchronous mode)
+  double export_deadline_ms = 200.0;         // sync mode: wait this long for neighbours' exports
+  double async_period_s = 1.0;               // async mode: round period
+  double epsilon = 0.0;                      // exploration when deployed (training gets it by control)
+  std::string policy_file;                   // optional safetensors policy to load at start
+};
+
+struct NetworkConfig {
+  uint32_t hidden = 256;      // SuperGAT / first MLP layer width
+  uint32_t hidden2 = 256;     // second layer width (GNN); MLP uses mlp_hidden for both
+  uint32_t mlp_hidden = 64;
+};
+
+struct LearnerConfig {
+  uint32_t buffer = 1000;           // graph transitions kept (GNN methods)
+  uint32_t batch = 32;              // graphs per mini-batch
+  uint32_t mlp_buffer = 10000;      // per-agent transitions (MLP baseline)
+  uint32_t mlp_batch = 512;
+  double gamma = 0.99;
+  double lr = 1e-4;                 // RMSprop learning rate
+  double rms_alpha = 0.99;          // RMSprop smoothing
+  double rms_eps = 1e-8;
+  double grad_clip = 1.0;           // gradient values clipped to [-clip, clip]
+  double huber_delta = 1.0;
+  uint32_t target_sync = 200;       // updates between target-network copies
+  uint32_t updates_per_round = 1;
+  double eps_min = 0.02;
+  double eps_max = 0.99;
+  double eps_decay = 0.1;           // lambda in eps = min + (max - min) exp(-lambda episode)
+  uint32_t weights_every = 50;      // publish weights every K updates (and at episode ends)
+  bool deterministic = true;        // rounds wait for the update and the weight push
+  int threads = 1;                  // libtorch intra-op threads
+  uint32_t checkpoint_every = 1;    // episodes between checkpoints
+};
+
+enum class Profile { kLocal, kNetwork, kDiscoveryServer };
+
+struct DdsConfig {
+  Profile profile = Profile::kLocal;   // local: shared memory + UDP on 127.0.0.1 only
+  uint32_t domain = 0;                 // FIRL_DOMAIN overrides
+  std::vector<std::string> interfaces; // network profile: interface addresses to use
+  std::string server = "127.0.0.1:11811";  // discovery-server profile: server address:port
+  std::string profiles_file;           // XML profiles; empty: the installed/bundled one
+};
+
+struct CoordinatorConfig {
+  double decision_deadline_ms = 500.0;   // a missing decision after this holds position
+  double discovery_timeout_s = 30.0;     // wait for the expected agents before round 1
+  double learner_timeout_s = 30.0;       // deterministic training: wait for the learner's ack
+  bool inproc = false;                   // host the agents' code in-process
+};
+
+struct RecordConfig {
+  bool enabled = false;       // firl launch starts a recorder
+  std::string file = "run.mcap";
+};
+
+// The whole configuration of a run.
+struct Config {
+  std::string source;          // file it came from (for messages)
+  uint64_t seed = 1;           // fixes placement, phenomena, exploration and network init
+  Method method = Method::kFirl;
+  WorldConfig world;
+  EpisodeConfig episode;
+  AgentConfig agent;
+  NetworkConfig network;
+  LearnerConfig learner;
+  DdsConfig dds;
+  CoordinatorConfig coordinator;
+  RecordConfig record;
+
+  FeatureSet feature_set() const { return method == Method::kGnn ? FeatureSet::kNoField : FeatureSet::kFirl; }
+};
+
+// A configuration error: names the file, line, key, the bad value and what is allowed.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Reads a YAML file over the defaults. Throws ConfigError on unreadable files, syntax errors,
+// unknown keys or bad values: "FILE:LINE: key 'k': expected ..., got '...'".
+Config load_file(const std::string& path);
+// Same, from YAML text; `name` stands for the file in messages.
+Config load_string(const std::string& yaml, const std::string& name = "<string>");
+// Overlays a YAML file on an existing config (e.g. a scenario on top of a base config).
+void overlay_file(Config& cfg, const std::string& path);
+// Writes the full config (every field) as YAML that load_string reads back to the same values.
+std::string to_yaml(const Config& cfg);
+
+std::string to_string(Method m);
+std::string to_string(FeatureSet f);
+std::string to_string(Profile p);
+Method parse_method(const std::string& s);  // throws ConfigError naming the allowed values
+
+}  // namespace firl::config

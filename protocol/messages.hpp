@@ -1,0 +1,132 @@
+// Plain C++ forms of every message firl exchanges. These are what the agent core, the world
+// and the learner work with; the DDS layer converts them to and from the IDL-generated types
+// (idl/firl.idl), and the in-memory exchange passes them as they are. Keep the two in step.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace firl {
+
+// A 2-D vector in metres (world frame).
+struct Vec2 {
+  double x = 0.0;
+  double y = 0.0;
+};
+
+// What the radio gives an agent about one neighbour: who, and where relative to the agent.
+struct NeighbourSense {
+  uint32_t id = 0;
+  Vec2 rel;  // x_u - x_v, metres
+};
+
+// Coordinator -> agent, once per round: the agent's sensing of the world.
+struct Perception {
+  uint32_t episode = 0;
+  uint32_t round = 0;
+  uint32_t agent_id = 0;
+  Vec2 position;                        // metres
+  double zeta = 0.0;                    // phenomenon value at the agent
+  std::vector<NeighbourSense> neighbours;  // within communication range, self excluded
+  uint32_t min_policy_version = 0;      // deterministic training: decide only with >= this
+};
+
+// Agent -> neighbours, once per round: the agent's share of the aggregate program.
+struct Export {
+  uint32_t agent_id = 0;
+  uint32_t episode = 0;
+  uint32_t round = 0;
+  Vec2 position;
+  double zeta = 0.0;
+  bool source = false;
+  double distance = 0.0;       // G's distance d (infinity when no source is reachable)
+  Vec2 theta;                  // G's vector: from this agent to its nearest source
+  std::vector<float> features; // GNN input f_v of this round
+};
+
+// Agent -> coordinator, once per round: what the agent does.
+struct Decision {
+  uint32_t agent_id = 0;
+  uint32_t episode = 0;
+  uint32_t round = 0;
+  uint16_t action = 0;          // heading * speeds + speed
+  bool explored = false;        // true when the action was drawn by epsilon
+  uint32_t policy_version = 0;  // 0: the hand-designed policy, no weights
+  std::vector<float> features;  // f_v used for the decision
+  std::vector<float> q_values;  // empty for non-learned policies
+};
+
+// Coordinator -> learner, once per round: the whole graph after the agents' actions.
+// Nodes are agents in id order; edges are directed (src -> dst), self-loops excluded.
+struct GraphStep {
+  uint32_t episode = 0;
+  uint32_t round = 0;
+  bool last = false;                 // last round of the episode
+  uint16_t num_nodes = 0;
+  uint16_t feature_dim = 0;
+  std::vector<float> features;       // [num_nodes * feature_dim], observation G_o at this round
+  std::vector<uint16_t> actions;     // [num_nodes], G_a
+  std::vector<float> rewards;        // [num_nodes], G_r, computed on the state after the actions
+  std::vector<uint16_t> edge_src;    // [num_edges]
+  std::vector<uint16_t> edge_dst;    // [num_edges]
+  std::vector<uint32_t> policy_versions;  // [num_nodes]
+  float coverage = 0.0f;             // after the actions
+  float inside = 0.0f;               // agents inside the phenomenon, after the actions
+  float mean_reward = 0.0f;
+  float epsilon = 0.0f;
+};
+
+// One named float32 tensor.
+struct Tensor {
+  std::string name;
+  std::vector<uint32_t> shape;
+  std::vector<float> data;
+};
+
+// Learner -> agents: a policy's weights. Reliable, transient-local, keep-last 1.
+struct WeightsMsg {
+  uint32_t version = 0;
+  std::string arch;          // "gnn" | "mlp"
+  std::string feature_set;   // "firl" | "nofield"
+  std::vector<Tensor> tensors;
+  uint32_t checksum = 0;     // CRC-32 over names, shapes and data (policy/weights.hpp)
+};
+
+enum class ControlKind : uint8_t {
+  kEpisodeStart = 0,
+  kEpisodeEnd = 1,
+  kShutdown = 2,
+  kAssignId = 3,   // reply to an agent asking for an id (value = id, text = request token)
+};
+
+enum class RunMode : uint8_t { kTrain = 0, kEval = 1, kDeploy = 2 };
+
+// Coordinator -> everyone: episode lifecycle, mode and exploration.
+struct Control {
+  ControlKind kind = ControlKind::kEpisodeStart;
+  RunMode mode = RunMode::kTrain;
+  uint32_t episode = 0;
+  uint32_t num_agents = 0;
+  uint64_t seed = 0;
+  float epsilon = 0.0f;
+  uint32_t value = 0;
+  std::string text;
+};
+
+enum class Role : uint8_t { kAgent = 0, kCoordinator = 1, kLearner = 2, kTool = 3 };
+
+// Everyone -> everyone, periodically and on progress: who is alive and where it is.
+struct Status {
+  Role role = Role::kAgent;
+  uint32_t id = 0;               // agent id; 0 for singletons
+  uint32_t episode = 0;
+  uint32_t round = 0;            // last round handled (learner: last graph step trained on)
+  uint32_t policy_version = 0;
+  uint64_t updates = 0;          // learner: DQN updates done
+  float loss = 0.0f;             // learner: last mean loss
+  uint32_t rejected = 0;         // malformed inputs rejected so far
+  std::string text;              // free form (e.g. an id request token)
+};
+
+}  // namespace firl

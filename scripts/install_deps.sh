@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages firl needs, only those that are missing.
+# Idempotent: when everything is present it returns at once without touching apt.
+set -euo pipefail
+
+PKGS=(
+  build-essential cmake ninja-build pkg-config
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  libtorch-dev libopenblas0-pthread
+  libeigen3-dev libyaml-cpp-dev
+  googletest libgtest-dev libbenchmark-dev
+  libcli11-dev libspdlog-dev nlohmann-json3-dev
+  libzstd-dev liblz4-dev
+  gnuplot-nox procps iproute2
+)
+# Optional extras for the peers benchmark (Python PyTorch peers).
+if [[ "${FIRL_WITH_PY_PEERS:-0}" == "1" ]]; then PKGS+=(python3-torch); fi
+
+missing=()
+for p in "${PKGS[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [[ ${#missing[@]} -eq 0 ]]; then
+  exit 0
+fi
+echo "[install] missing packages: ${missing[*]}"
+SUDO=""
+if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
