@@ -1,1 +1,2 @@
-# filled in by the component's owner
+add_library(firl_config load.cpp)
+target_link_libraries(firl_config PUBLIC firl_protocol PRIVATE yaml-cpp)

@@ -150,6 +150,7 @@ std::string to_yaml(const Config& cfg);
 std::string to_string(Method m);
 std::string to_string(FeatureSet f);
 std::string to_string(Profile p);
+std::string to_string(PolicyKind p);
 Method parse_method(const std::string& s);  // throws ConfigError naming the allowed values
 
 }  // namespace firl::config

@@ -1,1 +1,5 @@
-# filled in by the component's owner
+add_library(firl_dds participant.cpp convert.cpp)
+target_link_libraries(firl_dds PUBLIC firl_protocol firl_config firl_msgs fastrtps fastcdr)
+target_compile_definitions(firl_dds PRIVATE
+  FIRL_SOURCE_PROFILES="${CMAKE_SOURCE_DIR}/idl/profiles/firl_profiles.xml")
+install(FILES ${CMAKE_SOURCE_DIR}/idl/profiles/firl_profiles.xml DESTINATION share/firl)

@@ -1,0 +1,463 @@
+// YAML -> config structs, validated once. Every error names the file, the line, the key, the bad
+// value and what is allowed; unknown keys are errors, never silently ignored.
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+
+#include "config/config.hpp"
+
+namespace firl::config {
+namespace {
+
+// Renders a node's value for an error message.
+std::string show(const YAML::Node& n) {
+  if (n.IsScalar()) return n.Scalar();
+  if (n.IsNull()) return "null";
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
+// One mapping of the file, read key by key. finish() rejects keys nobody asked for.
+class Section {
+ public:
+  Section(const YAML::Node& node, std::string file, std::string name)
+      : node_(node), file_(std::move(file)), name_(std::move(name)) {
+    if (node_ && !node_.IsNull() && !node_.IsMap()) fail(node_, name_, "expected a mapping", show(node_));
+  }
+
+  [[noreturn]] void fail(const YAML::Node& at, const std::string& key, const std::string& what,
+                         const std::string& got) const {
+    std::ostringstream os;
+    os << file_ << ":" << (at.Mark().line >= 0 ? at.Mark().line + 1 : 0) << ": key '" << key
+       << "': " << what << ", got '" << got << "'";
+    throw ConfigError(os.str());
+  }
+
+  bool has(const char* key) const { return node_ && node_.IsMap() && node_[key]; }
+  YAML::Node raw(const char* key) {
+    seen_.insert(key);
+    return node_ && node_.IsMap() ? node_[key] : YAML::Node();
+  }
+
+  void number(const char* key, double& out, double lo, double hi, const char* what) {
+    YAML::Node n = raw(key);
+    if (!n) return;
+    double v = 0;
+    if (!n.IsScalar() || !YAML::convert<double>::decode(n, v) || !std::isfinite(v) || v < lo || v > hi)
+      fail(n, key, std::string("expected ") + what, show(n));
+    out = v;
+  }
+  void positive(const char* key, double& out) { number(key, out, 1e-300, 1e300, "a positive number"); }
+  void nonneg(const char* key, double& out) { number(key, out, 0.0, 1e300, "a non-negative number"); }
+  void fraction(const char* key, double& out) { number(key, out, 0.0, 1.0, "a number in [0, 1]"); }
+
+  template <class U>
+  void integer(const char* key, U& out, long long lo, long long hi) {
+    YAML::Node n = raw(key);
+    if (!n) return;
+    long long v = 0;
+    std::ostringstream what;
+    what << "an integer in [" << lo << ", " << hi << "]";
+    if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v) || v < lo || v > hi) fail(n, key, what.str(), show(n));
+    out = static_cast<U>(v);
+  }
+  void boolean(const char* key, bool& out) {
+    YAML::Node n = raw(key);
+    if (!n) return;
+    bool v = false;
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) fail(n, key, "expected true or false", show(n));
+    out = v;
+  }
+  void string(const char* key, std::string& out) {
+    YAML::Node n = raw(key);
+    if (!n) return;
+    if (!n.IsScalar()) fail(n, key, "expected a string", show(n));
+    out = n.Scalar();
+  }
+  template <class E>
+  void choice(const char* key, E& out, const std::vector<std::pair<const char*, E>>& allowed) {
+    YAML::Node n = raw(key);
+    if (!n) return;
+    std::string list;
+    for (const auto& a : allowed) {
+      if (n.IsScalar() && n.Scalar() == a.first) {
+        out = a.second;
+        return;
+      }
+      list += (list.empty() ? "" : "|") + std::string(a.first);
+    }
+    fail(n, key, "expected one of " + list, show(n));
+  }
+  void numbers(const char* key, std::vector<double>& out, size_t min_len, size_t max_len, bool nonneg_only) {
+    YAML::Node n = raw(key);
+    if (!n) return;
+    std::ostringstream what;
+    what << "expected a list of " << min_len;
+    if (max_len != min_len) what << " to " << max_len;
+    what << (nonneg_only ? " non-negative" : "") << " numbers";
+    if (!n.IsSequence() || n.size() < min_len || n.size() > max_len) fail(n, key, what.str(), show(n));
+    std::vector<double> v;
+    for (const auto& e : n) {
+      double x = 0;
+      if (!e.IsScalar() || !YAML::convert<double>::decode(e, x) || !std::isfinite(x) || (nonneg_only && x < 0))
+        fail(e, key, what.str(), show(n));
+      v.push_back(x);
+    }
+    out = v;
+  }
+  void strings(const char* key, std::vector<std::string>& out) {
+    YAML::Node n = raw(key);
+    if (!n) return;
+    if (!n.IsSequence()) fail(n, key, "expected a list of strings", show(n));
+    out.clear();
+    for (const auto& e : n) {
+      if (!e.IsScalar()) fail(e, key, "expected a list of strings", show(n));
+      out.push_back(e.Scalar());
+    }
+  }
+
+  // Every key present must have been read.
+  void finish() const {
+    if (!node_ || !node_.IsMap()) return;
+    for (const auto& kv : node_) {
+      const std::string k = kv.first.as<std::string>();
+      if (!seen_.count(k)) {
+        std::string list;
+        for (const auto& s : seen_) list += (list.empty() ? "" : ", ") + s;
+        fail(kv.first, k, "unknown key in '" + name_ + "' (known: " + list + ")", k);
+      }
+    }
+  }
+  const std::string& file() const { return file_; }
+
+ private:
+  YAML::Node node_;
+  std::string file_;
+  std::string name_;
+  std::set<std::string> seen_;
+};
+
+void read_phenomenon(Section& s, PhenomenonConfig& p) {
+  std::vector<double> c = {p.center_x, p.center_y};
+  if (s.has("center")) {
+    s.numbers("center", c, 2, 2, false);
+    p.center_x = c[0];
+    p.center_y = c[1];
+    p.center_uniform.clear();
+  }
+  s.numbers("center_uniform", p.center_uniform, 2, 2, false);
+  if (!p.center_uniform.empty() && p.center_uniform[0] > p.center_uniform[1])
+    s.fail(s.raw("center_uniform"), "center_uniform", "expected [lo, hi] with lo <= hi", show(s.raw("center_uniform")));
+  s.positive("amplitude", p.amplitude);
+  s.positive("sigma", p.sigma);
+  s.nonneg("speed", p.speed);
+  s.number("direction_deg", p.direction_deg, -1.0, 360.0, "a heading in [0, 360] degrees, or -1 for random");
+  s.finish();
+}
+
+void read_world(Section& s, WorldConfig& w) {
+  s.integer("lattice_rows", w.lattice_rows, 1, 100);
+  s.integer("lattice_cols", w.lattice_cols, 1, 100);
+  s.positive("lattice_spacing", w.lattice_spacing);
+  s.number("lattice_origin_x", w.lattice_origin_x, -1e9, 1e9, "a number");
+  s.number("lattice_origin_y", w.lattice_origin_y, -1e9, 1e9, "a number");
+  s.nonneg("jitter", w.jitter);
+  s.positive("comm_range", w.comm_range);
+  s.positive("coverage_range", w.coverage_range);
+  s.positive("threshold", w.threshold);
+  s.positive("dt", w.dt);
+  s.integer("headings", w.headings, 1, 360);
+  s.numbers("speeds", w.speeds, 1, 16, true);
+  s.number("coverage_cell", w.coverage_cell, 0.05, 10.0, "a cell size in [0.05, 10] metres");
+  s.positive("target_distance", w.target_distance);
+  YAML::Node ph = s.raw("phenomena");
+  if (ph) {
+    if (!ph.IsSequence() || ph.size() == 0)
+      s.fail(ph, "phenomena", "expected a non-empty list of phenomena", show(ph));
+    w.phenomena.clear();
+    for (const auto& e : ph) {
+      PhenomenonConfig p;
+      Section ps(e, s.file(), "world.phenomena[]");
+      read_phenomenon(ps, p);
+      w.phenomena.push_back(p);
+    }
+  }
+  s.finish();
+}
+
+void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
+  Section top(root, file, "top level");
+  YAML::Node seed = top.raw("seed");
+  if (seed) {
+    unsigned long long v = 0;
+    if (!seed.IsScalar() || !YAML::convert<unsigned long long>::decode(seed, v))
+      top.fail(seed, "seed", "expected a non-negative integer", show(seed));
+    cfg.seed = v;
+  }
+  top.choice<Method>("method", cfg.method, {{"firl", Method::kFirl}, {"gnn", Method::kGnn}, {"mlp", Method::kMlp}});
+
+  Section world(top.raw("world"), file, "world");
+  read_world(world, cfg.world);
+
+  Section ep(top.raw("episode"), file, "episode");
+  ep.integer("rounds", cfg.episode.rounds, 1, 1000000);
+  ep.integer("episodes", cfg.episode.episodes, 1, 1000000);
+  ep.finish();
+
+  Section ag(top.raw("agent"), file, "agent");
+  ag.choice<PolicyKind>("policy", cfg.agent.policy,
+                        {{"learned", PolicyKind::kLearned}, {"field-following", PolicyKind::kFieldFollowing},
+                         {"random", PolicyKind::kRandom}});
+  ag.integer("neighbour_timeout_rounds", cfg.agent.neighbour_timeout_rounds, 1, 1000000);
+  ag.positive("neighbour_timeout_s", cfg.agent.neighbour_timeout_s);
+  ag.positive("export_deadline_ms", cfg.agent.export_deadline_ms);
+  ag.positive("async_period_s", cfg.agent.async_period_s);
+  ag.fraction("epsilon", cfg.agent.epsilon);
+  ag.string("policy_file", cfg.agent.policy_file);
+  ag.finish();
+
+  Section net(top.raw("network"), file, "network");
+  net.integer("hidden", cfg.network.hidden, 1, 65536);
+  net.integer("hidden2", cfg.network.hidden2, 1, 65536);
+  net.integer("mlp_hidden", cfg.network.mlp_hidden, 1, 65536);
+  net.finish();
+
+  Section ln(top.raw("learner"), file, "learner");
+  LearnerConfig& l = cfg.learner;
+  ln.integer("buffer", l.buffer, 1, 100000000);
+  ln.integer("batch", l.batch, 1, 1000000);
+  ln.integer("mlp_buffer", l.mlp_buffer, 1, 100000000);
+  ln.integer("mlp_batch", l.mlp_batch, 1, 1000000);
+  ln.fraction("gamma", l.gamma);
+  ln.positive("lr", l.lr);
+  ln.fraction("rms_alpha", l.rms_alpha);
+  ln.positive("rms_eps", l.rms_eps);
+  ln.positive("grad_clip", l.grad_clip);
+  ln.positive("huber_delta", l.huber_delta);
+  ln.integer("target_sync", l.target_sync, 1, 100000000);
+  ln.integer("updates_per_round", l.updates_per_round, 0, 1000);
+  ln.fraction("eps_min", l.eps_min);
+  ln.fraction("eps_max", l.eps_max);
+  ln.nonneg("eps_decay", l.eps_decay);
+  ln.integer("weights_every", l.weights_every, 1, 100000000);
+  ln.boolean("deterministic", l.deterministic);
+  ln.integer("threads", l.threads, 1, 256);
+  ln.integer("checkpoint_every", l.checkpoint_every, 1, 1000000);
+  ln.finish();
+  if (l.batch > l.buffer) ln.fail(root["learner"]["batch"] ? root["learner"]["batch"] : root, "batch",
+                                  "expected at most learner.buffer (" + std::to_string(l.buffer) + ")",
+                                  std::to_string(l.batch));
+  if (l.eps_min > l.eps_max) ln.fail(root["learner"]["eps_min"] ? root["learner"]["eps_min"] : root, "eps_min",
+                                     "expected at most eps_max", std::to_string(l.eps_min));
+
+  Section dds(top.raw("dds"), file, "dds");
+  dds.choice<Profile>("profile", cfg.dds.profile,
+                      {{"local", Profile::kLocal}, {"network", Profile::kNetwork},
+                       {"discovery-server", Profile::kDiscoveryServer}});
+  dds.integer("domain", cfg.dds.domain, 0, 232);
+  dds.strings("interfaces", cfg.dds.interfaces);
+  dds.string("server", cfg.dds.server);
+  dds.string("profiles_file", cfg.dds.profiles_file);
+  dds.finish();
+
+  Section co(top.raw("coordinator"), file, "coordinator");
+  co.positive("decision_deadline_ms", cfg.coordinator.decision_deadline_ms);
+  co.positive("discovery_timeout_s", cfg.coordinator.discovery_timeout_s);
+  co.positive("learner_timeout_s", cfg.coordinator.learner_timeout_s);
+  co.boolean("inproc", cfg.coordinator.inproc);
+  co.finish();
+
+  Section rec(top.raw("record"), file, "record");
+  rec.boolean("enabled", cfg.record.enabled);
+  rec.string("file", cfg.record.file);
+  rec.finish();
+
+  top.finish();
+}
+
+void overlay(Config& cfg, const std::string& text, const std::string& name) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    std::ostringstream os;
+    os << name << ":" << e.mark.line + 1 << ": YAML syntax error: " << e.msg;
+    throw ConfigError(os.str());
+  }
+  if (!root || root.IsNull()) return;  // empty file: all defaults
+  if (!root.IsMap()) {
+    std::ostringstream os;
+    os << name << ":1: expected a mapping of sections (world, episode, agent, learner, ...), got '" << show(root) << "'";
+    throw ConfigError(os.str());
+  }
+  Config next = cfg;  // keep the last good state on error
+  read_all(root, name, next);
+  cfg = next;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open config file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+Config load_string(const std::string& yaml, const std::string& name) {
+  Config cfg;
+  cfg.source = name;
+  overlay(cfg, yaml, name);
+  return cfg;
+}
+
+Config load_file(const std::string& path) { return load_string(read_text(path), path); }
+
+void overlay_file(Config& cfg, const std::string& path) { overlay(cfg, read_text(path), path); }
+
+std::string to_string(Method m) {
+  switch (m) {
+    case Method::kFirl: return "firl";
+    case Method::kGnn: return "gnn";
+    case Method::kMlp: return "mlp";
+  }
+  return "?";
+}
+std::string to_string(FeatureSet f) { return f == FeatureSet::kFirl ? "firl" : "nofield"; }
+std::string to_string(Profile p) {
+  switch (p) {
+    case Profile::kLocal: return "local";
+    case Profile::kNetwork: return "network";
+    case Profile::kDiscoveryServer: return "discovery-server";
+  }
+  return "?";
+}
+std::string to_string(PolicyKind p) {
+  switch (p) {
+    case PolicyKind::kLearned: return "learned";
+    case PolicyKind::kFieldFollowing: return "field-following";
+    case PolicyKind::kRandom: return "random";
+  }
+  return "?";
+}
+
+Method parse_method(const std::string& s) {
+  if (s == "firl") return Method::kFirl;
+  if (s == "gnn") return Method::kGnn;
+  if (s == "mlp") return Method::kMlp;
+  throw ConfigError("method '" + s + "': expected one of firl|gnn|mlp");
+}
+
+std::string to_yaml(const Config& c) {
+  YAML::Emitter e;
+  auto seq = [&](const std::vector<double>& v) {
+    e << YAML::Flow << YAML::BeginSeq;
+    for (double x : v) e << x;
+    e << YAML::EndSeq;
+  };
+  e << YAML::BeginMap;
+  e << YAML::Key << "seed" << YAML::Value << c.seed;
+  e << YAML::Key << "method" << YAML::Value << to_string(c.method);
+  const WorldConfig& w = c.world;
+  e << YAML::Key << "world" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "lattice_rows" << YAML::Value << w.lattice_rows;
+  e << YAML::Key << "lattice_cols" << YAML::Value << w.lattice_cols;
+  e << YAML::Key << "lattice_spacing" << YAML::Value << w.lattice_spacing;
+  e << YAML::Key << "lattice_origin_x" << YAML::Value << w.lattice_origin_x;
+  e << YAML::Key << "lattice_origin_y" << YAML::Value << w.lattice_origin_y;
+  e << YAML::Key << "jitter" << YAML::Value << w.jitter;
+  e << YAML::Key << "comm_range" << YAML::Value << w.comm_range;
+  e << YAML::Key << "coverage_range" << YAML::Value << w.coverage_range;
+  e << YAML::Key << "threshold" << YAML::Value << w.threshold;
+  e << YAML::Key << "dt" << YAML::Value << w.dt;
+  e << YAML::Key << "headings" << YAML::Value << w.headings;
+  e << YAML::Key << "speeds" << YAML::Value;
+  seq(w.speeds);
+  e << YAML::Key << "coverage_cell" << YAML::Value << w.coverage_cell;
+  e << YAML::Key << "target_distance" << YAML::Value << w.target_distance;
+  e << YAML::Key << "phenomena" << YAML::Value << YAML::BeginSeq;
+  for (const auto& p : w.phenomena) {
+    e << YAML::BeginMap;
+    if (p.center_uniform.empty()) {
+      e << YAML::Key << "center" << YAML::Value;
+      seq({p.center_x, p.center_y});
+    } else {
+      e << YAML::Key << "center_uniform" << YAML::Value;
+      seq(p.center_uniform);
+    }
+    e << YAML::Key << "amplitude" << YAML::Value << p.amplitude;
+    e << YAML::Key << "sigma" << YAML::Value << p.sigma;
+    e << YAML::Key << "speed" << YAML::Value << p.speed;
+    e << YAML::Key << "direction_deg" << YAML::Value << p.direction_deg;
+    e << YAML::EndMap;
+  }
+  e << YAML::EndSeq << YAML::EndMap;
+  e << YAML::Key << "episode" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "rounds" << YAML::Value << c.episode.rounds;
+  e << YAML::Key << "episodes" << YAML::Value << c.episode.episodes;
+  e << YAML::EndMap;
+  const AgentConfig& a = c.agent;
+  e << YAML::Key << "agent" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "policy" << YAML::Value << to_string(a.policy);
+  e << YAML::Key << "neighbour_timeout_rounds" << YAML::Value << a.neighbour_timeout_rounds;
+  e << YAML::Key << "neighbour_timeout_s" << YAML::Value << a.neighbour_timeout_s;
+  e << YAML::Key << "export_deadline_ms" << YAML::Value << a.export_deadline_ms;
+  e << YAML::Key << "async_period_s" << YAML::Value << a.async_period_s;
+  e << YAML::Key << "epsilon" << YAML::Value << a.epsilon;
+  e << YAML::Key << "policy_file" << YAML::Value << a.policy_file;
+  e << YAML::EndMap;
+  e << YAML::Key << "network" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "hidden" << YAML::Value << c.network.hidden;
+  e << YAML::Key << "hidden2" << YAML::Value << c.network.hidden2;
+  e << YAML::Key << "mlp_hidden" << YAML::Value << c.network.mlp_hidden;
+  e << YAML::EndMap;
+  const LearnerConfig& l = c.learner;
+  e << YAML::Key << "learner" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "buffer" << YAML::Value << l.buffer;
+  e << YAML::Key << "batch" << YAML::Value << l.batch;
+  e << YAML::Key << "mlp_buffer" << YAML::Value << l.mlp_buffer;
+  e << YAML::Key << "mlp_batch" << YAML::Value << l.mlp_batch;
+  e << YAML::Key << "gamma" << YAML::Value << l.gamma;
+  e << YAML::Key << "lr" << YAML::Value << l.lr;
+  e << YAML::Key << "rms_alpha" << YAML::Value << l.rms_alpha;
+  e << YAML::Key << "rms_eps" << YAML::Value << l.rms_eps;
+  e << YAML::Key << "grad_clip" << YAML::Value << l.grad_clip;
+  e << YAML::Key << "huber_delta" << YAML::Value << l.huber_delta;
+  e << YAML::Key << "target_sync" << YAML::Value << l.target_sync;
+  e << YAML::Key << "updates_per_round" << YAML::Value << l.updates_per_round;
+  e << YAML::Key << "eps_min" << YAML::Value << l.eps_min;
+  e << YAML::Key << "eps_max" << YAML::Value << l.eps_max;
+  e << YAML::Key << "eps_decay" << YAML::Value << l.eps_decay;
+  e << YAML::Key << "weights_every" << YAML::Value << l.weights_every;
+  e << YAML::Key << "deterministic" << YAML::Value << l.deterministic;
+  e << YAML::Key << "threads" << YAML::Value << l.threads;
+  e << YAML::Key << "checkpoint_every" << YAML::Value << l.checkpoint_every;
+  e << YAML::EndMap;
+  e << YAML::Key << "dds" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "profile" << YAML::Value << to_string(c.dds.profile);
+  e << YAML::Key << "domain" << YAML::Value << c.dds.domain;
+  e << YAML::Key << "interfaces" << YAML::Value << YAML::Flow << c.dds.interfaces;
+  e << YAML::Key << "server" << YAML::Value << c.dds.server;
+  e << YAML::Key << "profiles_file" << YAML::Value << c.dds.profiles_file;
+  e << YAML::EndMap;
+  e << YAML::Key << "coordinator" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "decision_deadline_ms" << YAML::Value << c.coordinator.decision_deadline_ms;
+  e << YAML::Key << "discovery_timeout_s" << YAML::Value << c.coordinator.discovery_timeout_s;
+  e << YAML::Key << "learner_timeout_s" << YAML::Value << c.coordinator.learner_timeout_s;
+  e << YAML::Key << "inproc" << YAML::Value << c.coordinator.inproc;
+  e << YAML::EndMap;
+  e << YAML::Key << "record" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "enabled" << YAML::Value << c.record.enabled;
+  e << YAML::Key << "file" << YAML::Value << c.record.file;
+  e << YAML::EndMap;
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace firl::config

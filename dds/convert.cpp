@@ -1,0 +1,185 @@
+// Plain <-> generated message conversions, field by field.
+#include "dds/topics.hpp"
+
+namespace firl::dds {
+
+void to_wire(const Perception& in, msg::Perception& out) {
+  out.agent_id(in.agent_id);
+  out.episode(in.episode);
+  out.round(in.round);
+  out.x(in.position.x);
+  out.y(in.position.y);
+  out.zeta(in.zeta);
+  out.neighbours().resize(in.neighbours.size());
+  for (size_t i = 0; i < in.neighbours.size(); ++i) {
+    out.neighbours()[i].id(in.neighbours[i].id);
+    out.neighbours()[i].dx(in.neighbours[i].rel.x);
+    out.neighbours()[i].dy(in.neighbours[i].rel.y);
+  }
+  out.min_policy_version(in.min_policy_version);
+}
+void from_wire(const msg::Perception& in, Perception& out) {
+  out.agent_id = in.agent_id();
+  out.episode = in.episode();
+  out.round = in.round();
+  out.position = {in.x(), in.y()};
+  out.zeta = in.zeta();
+  out.neighbours.resize(in.neighbours().size());
+  for (size_t i = 0; i < in.neighbours().size(); ++i) {
+    out.neighbours[i].id = in.neighbours()[i].id();
+    out.neighbours[i].rel = {in.neighbours()[i].dx(), in.neighbours()[i].dy()};
+  }
+  out.min_policy_version = in.min_policy_version();
+}
+
+void to_wire(const Export& in, msg::Export& out) {
+  out.agent_id(in.agent_id);
+  out.episode(in.episode);
+  out.round(in.round);
+  out.x(in.position.x);
+  out.y(in.position.y);
+  out.zeta(in.zeta);
+  out.source(in.source);
+  out.distance(in.distance);
+  out.theta_x(in.theta.x);
+  out.theta_y(in.theta.y);
+  out.features(in.features);
+}
+void from_wire(const msg::Export& in, Export& out) {
+  out.agent_id = in.agent_id();
+  out.episode = in.episode();
+  out.round = in.round();
+  out.position = {in.x(), in.y()};
+  out.zeta = in.zeta();
+  out.source = in.source();
+  out.distance = in.distance();
+  out.theta = {in.theta_x(), in.theta_y()};
+  out.features = in.features();
+}
+
+void to_wire(const Decision& in, msg::Decision& out) {
+  out.agent_id(in.agent_id);
+  out.episode(in.episode);
+  out.round(in.round);
+  out.action(in.action);
+  out.explored(in.explored);
+  out.policy_version(in.policy_version);
+  out.features(in.features);
+  out.q_values(in.q_values);
+}
+void from_wire(const msg::Decision& in, Decision& out) {
+  out.agent_id = in.agent_id();
+  out.episode = in.episode();
+  out.round = in.round();
+  out.action = in.action();
+  out.explored = in.explored();
+  out.policy_version = in.policy_version();
+  out.features = in.features();
+  out.q_values = in.q_values();
+}
+
+void to_wire(const GraphStep& in, msg::GraphStep& out) {
+  out.episode(in.episode);
+  out.round(in.round);
+  out.last(in.last);
+  out.num_nodes(in.num_nodes);
+  out.feature_dim(in.feature_dim);
+  out.features(in.features);
+  out.actions(in.actions);
+  out.rewards(in.rewards);
+  out.edge_src(in.edge_src);
+  out.edge_dst(in.edge_dst);
+  out.policy_versions(in.policy_versions);
+  out.coverage(in.coverage);
+  out.inside(in.inside);
+  out.mean_reward(in.mean_reward);
+  out.epsilon(in.epsilon);
+}
+void from_wire(const msg::GraphStep& in, GraphStep& out) {
+  out.episode = in.episode();
+  out.round = in.round();
+  out.last = in.last();
+  out.num_nodes = in.num_nodes();
+  out.feature_dim = in.feature_dim();
+  out.features = in.features();
+  out.actions = in.actions();
+  out.rewards = in.rewards();
+  out.edge_src = in.edge_src();
+  out.edge_dst = in.edge_dst();
+  out.policy_versions = in.policy_versions();
+  out.coverage = in.coverage();
+  out.inside = in.inside();
+  out.mean_reward = in.mean_reward();
+  out.epsilon = in.epsilon();
+}
+
+void to_wire(const WeightsMsg& in, msg::Weights& out) {
+  out.version(in.version);
+  out.arch(in.arch);
+  out.feature_set(in.feature_set);
+  out.tensors().resize(in.tensors.size());
+  for (size_t i = 0; i < in.tensors.size(); ++i) {
+    out.tensors()[i].name(in.tensors[i].name);
+    out.tensors()[i].shape(in.tensors[i].shape);
+    out.tensors()[i].data(in.tensors[i].data);
+  }
+  out.checksum(in.checksum);
+}
+void from_wire(const msg::Weights& in, WeightsMsg& out) {
+  out.version = in.version();
+  out.arch = in.arch();
+  out.feature_set = in.feature_set();
+  out.tensors.resize(in.tensors().size());
+  for (size_t i = 0; i < in.tensors().size(); ++i) {
+    out.tensors[i].name = in.tensors()[i].name();
+    out.tensors[i].shape = in.tensors()[i].shape();
+    out.tensors[i].data = in.tensors()[i].data();
+  }
+  out.checksum = in.checksum();
+}
+
+void to_wire(const Control& in, msg::Control& out) {
+  out.kind(static_cast<uint8_t>(in.kind));
+  out.mode(static_cast<uint8_t>(in.mode));
+  out.episode(in.episode);
+  out.num_agents(in.num_agents);
+  out.seed(in.seed);
+  out.epsilon(in.epsilon);
+  out.value(in.value);
+  out.text(in.text);
+}
+void from_wire(const msg::Control& in, Control& out) {
+  out.kind = static_cast<ControlKind>(in.kind());
+  out.mode = static_cast<RunMode>(in.mode());
+  out.episode = in.episode();
+  out.num_agents = in.num_agents();
+  out.seed = in.seed();
+  out.epsilon = in.epsilon();
+  out.value = in.value();
+  out.text = in.text();
+}
+
+void to_wire(const Status& in, msg::Status& out) {
+  out.role(static_cast<uint8_t>(in.role));
+  out.id(in.id);
+  out.episode(in.episode);
+  out.round(in.round);
+  out.policy_version(in.policy_version);
+  out.updates(in.updates);
+  out.loss(in.loss);
+  out.rejected(in.rejected);
+  out.text(in.text);
+}
+void from_wire(const msg::Status& in, Status& out) {
+  out.role = static_cast<Role>(in.role());
+  out.id = in.id();
+  out.episode = in.episode();
+  out.round = in.round();
+  out.policy_version = in.policy_version();
+  out.updates = in.updates();
+  out.loss = in.loss();
+  out.rejected = in.rejected();
+  out.text = in.text();
+}
+
+}  // namespace firl::dds

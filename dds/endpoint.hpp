@@ -1,0 +1,178 @@
+// Typed writers and readers of plain messages. QoS comes from the writer/reader profile named
+// after the topic in the XML profiles. Readers queue what arrives (taken from the DDS listener
+// thread) and notify an optional Signal; the owner drains the queue from its own thread.
+#pragma once
+
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+
+#include <atomic>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "dds/participant.hpp"
+#include "dds/topics.hpp"
+
+namespace firl::dds {
+
+namespace detail {
+inline std::string qos_error(const char* what, const std::string& topic) {
+  return std::string("cannot create DDS ") + what + " for topic " + topic;
+}
+}  // namespace detail
+
+// Counts of what happened on an endpoint, for logs and tests.
+struct EndpointCounters {
+  std::atomic<uint64_t> messages{0};
+  std::atomic<uint64_t> lost{0};       // reader: samples lost (DDS sample-lost status)
+  std::atomic<uint64_t> rejected{0};   // reader: samples rejected by DDS resource limits
+  std::atomic<int> matched{0};         // current matched remote endpoints
+};
+
+template <class M>
+class Writer : public eprosima::fastdds::dds::DataWriterListener {
+ public:
+  using Traits = TopicTraits<M>;
+
+  explicit Writer(Participant& p) : participant_(p) {
+    namespace fdds = eprosima::fastdds::dds;
+    fdds::Topic* topic = p.topic(Traits::kName, new typename Traits::PubSub());
+    fdds::DataWriterQos qos;
+    if (p.publisher()->get_datawriter_qos_from_profile(Traits::kName, qos) !=
+        eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      throw DdsError(std::string("no data_writer profile '") + Traits::kName + "' in the DDS profiles");
+    writer_ = p.publisher()->create_datawriter(topic, qos, this, fdds::StatusMask::publication_matched());
+    if (writer_ == nullptr) throw DdsError(detail::qos_error("writer", Traits::kName));
+  }
+  ~Writer() override {
+    if (writer_ != nullptr) participant_.publisher()->delete_datawriter(writer_);
+  }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  // Publishes one message. Returns false if DDS refused it (e.g. history full past the blocking time).
+  bool write(const M& m) {
+    typename Traits::Wire wire;
+    to_wire(m, wire);
+    bool ok = writer_->write(&wire);
+    if (ok) ++counters_.messages;
+    return ok;
+  }
+  int matched() const { return counters_.matched.load(); }
+  const EndpointCounters& counters() const { return counters_; }
+  // Blocks until every reliable reader acknowledged what was written, or the timeout passes.
+  bool wait_acked(double seconds) {
+    eprosima::fastrtps::Duration_t d(seconds);
+    return writer_->wait_for_acknowledgments(d) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus& s) override {
+    counters_.matched.store(s.current_count);
+  }
+
+ private:
+  Participant& participant_;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  EndpointCounters counters_;
+};
+
+template <class M>
+class Reader : public eprosima::fastdds::dds::DataReaderListener {
+ public:
+  using Traits = TopicTraits<M>;
+  // Called from the DDS thread for each message, instead of queueing it, when given.
+  using Callback = std::function<void(M&&)>;
+
+  Reader(Participant& p, Signal* signal = nullptr, Callback callback = nullptr, size_t max_queue = 100000)
+      : participant_(p), signal_(signal), callback_(std::move(callback)), max_queue_(max_queue) {
+    namespace fdds = eprosima::fastdds::dds;
+    fdds::Topic* topic = p.topic(Traits::kName, new typename Traits::PubSub());
+    fdds::DataReaderQos qos;
+    if (p.subscriber()->get_datareader_qos_from_profile(Traits::kName, qos) !=
+        eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      throw DdsError(std::string("no data_reader profile '") + Traits::kName + "' in the DDS profiles");
+    reader_ = p.subscriber()->create_datareader(topic, qos, this, fdds::StatusMask::all());
+    if (reader_ == nullptr) throw DdsError(detail::qos_error("reader", Traits::kName));
+  }
+  ~Reader() override {
+    if (reader_ != nullptr) {
+      reader_->set_listener(nullptr);
+      participant_.subscriber()->delete_datareader(reader_);
+    }
+  }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  // Moves everything queued so far into `out` (appending). Returns how many.
+  size_t take(std::vector<M>& out) {
+    std::lock_guard<std::mutex> lk(mu_);
+    size_t n = queue_.size();
+    for (auto& m : queue_) out.push_back(std::move(m));
+    queue_.clear();
+    return n;
+  }
+  size_t pending() {
+    std::lock_guard<std::mutex> lk(mu_);
+    return queue_.size();
+  }
+  int matched() const { return counters_.matched.load(); }
+  const EndpointCounters& counters() const { return counters_; }
+
+  void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+    typename Traits::Wire wire;
+    eprosima::fastdds::dds::SampleInfo info;
+    bool any = false;
+    while (reader->take_next_sample(&wire, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      M m;
+      from_wire(wire, m);
+      ++counters_.messages;
+      any = true;
+      if (callback_) {
+        callback_(std::move(m));
+      } else {
+        std::lock_guard<std::mutex> lk(mu_);
+        if (queue_.size() >= max_queue_) {
+          queue_.pop_front();
+          ++counters_.lost;
+        }
+        queue_.push_back(std::move(m));
+      }
+    }
+    if (any && signal_ != nullptr) signal_->notify();
+  }
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+    counters_.matched.store(s.current_count);
+    if (signal_ != nullptr) signal_->notify();
+  }
+  void on_sample_lost(eprosima::fastdds::dds::DataReader*, const eprosima::fastdds::dds::SampleLostStatus& s) override {
+    counters_.lost.store(counters_.lost.load() + static_cast<uint64_t>(s.total_count_change));
+  }
+  void on_sample_rejected(eprosima::fastdds::dds::DataReader*,
+                          const eprosima::fastrtps::SampleRejectedStatus& s) override {
+    counters_.rejected.store(counters_.rejected.load() + static_cast<uint64_t>(s.total_count_change));
+  }
+
+ private:
+  Participant& participant_;
+  Signal* signal_;
+  Callback callback_;
+  size_t max_queue_;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  std::mutex mu_;
+  std::deque<M> queue_;
+  EndpointCounters counters_;
+};
+
+}  // namespace firl::dds

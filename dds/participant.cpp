@@ -1,0 +1,171 @@
+#include "dds/participant.hpp"
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <unistd.h>
+
+namespace firl::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+uint32_t effective_domain(const config::DdsConfig& cfg) {
+  const char* env = std::getenv("FIRL_DOMAIN");
+  if (env == nullptr || *env == '\0') return cfg.domain;
+  char* end = nullptr;
+  long v = std::strtol(env, &end, 10);
+  if (*end != '\0' || v < 0 || v > 232)
+    throw DdsError(std::string("FIRL_DOMAIN: expected a domain id in [0, 232], got '") + env + "'");
+  return static_cast<uint32_t>(v);
+}
+
+namespace {
+bool readable(const std::string& p) { return !p.empty() && std::ifstream(p).good(); }
+
+// Directory of the running executable, for finding <prefix>/share/firl.
+std::string exe_dir() {
+  char buf[4096];
+  ssize_t n = ::readlink("/proc/self/exe", buf, sizeof(buf) - 1);
+  if (n <= 0) return ".";
+  std::string s(buf, static_cast<size_t>(n));
+  return s.substr(0, s.find_last_of('/'));
+}
+}  // namespace
+
+std::string profiles_path(const config::DdsConfig& cfg) {
+  if (!cfg.profiles_file.empty()) {
+    if (!readable(cfg.profiles_file)) throw DdsError("dds.profiles_file: cannot read '" + cfg.profiles_file + "'");
+    return cfg.profiles_file;
+  }
+  if (const char* env = std::getenv("FIRL_PROFILES"); env && *env) {
+    if (!readable(env)) throw DdsError(std::string("FIRL_PROFILES: cannot read '") + env + "'");
+    return env;
+  }
+  const std::string installed = exe_dir() + "/../share/firl/firl_profiles.xml";
+  if (readable(installed)) return installed;
+  const std::string source = std::string(FIRL_SOURCE_PROFILES);
+  if (readable(source)) return source;
+  throw DdsError("no DDS profiles file: looked in " + installed + " and " + source +
+                 " (set FIRL_PROFILES or dds.profiles_file)");
+}
+
+void Signal::notify() {
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    ++seq_;
+  }
+  cv_.notify_all();
+}
+
+bool Signal::wait_until(std::chrono::steady_clock::time_point deadline) {
+  std::unique_lock<std::mutex> lk(mu_);
+  bool ok = cv_.wait_until(lk, deadline, [&] { return seq_ != seen_ || stopped_.load(); });
+  seen_ = seq_;
+  return ok;
+}
+
+void Signal::stop() {
+  stopped_.store(true);
+  std::lock_guard<std::mutex> lk(mu_);
+  cv_.notify_all();
+}
+
+namespace {
+
+// Replaces the whitelist of every UDPv4 transport in the QoS with `interfaces`.
+void set_interfaces(fdds::DomainParticipantQos& qos, const std::vector<std::string>& interfaces) {
+  for (auto& t : qos.transport().user_transports) {
+    auto udp = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(t);
+    if (!udp) continue;
+    udp->interfaceWhiteList = interfaces;
+  }
+}
+
+// Makes the participant a client of the Discovery Server at "address:port" (server id 0).
+void set_discovery_server(fdds::DomainParticipantQos& qos, const std::string& server) {
+  const auto colon = server.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 >= server.size())
+    throw DdsError("dds.server: expected address:port, got '" + server + "'");
+  const std::string address = server.substr(0, colon);
+  char* end = nullptr;
+  long port = std::strtol(server.c_str() + colon + 1, &end, 10);
+  if (*end != '\0' || port <= 0 || port > 65535)
+    throw DdsError("dds.server: expected a port in [1, 65535], got '" + server.substr(colon + 1) + "'");
+  eprosima::fastrtps::rtps::Locator_t locator;
+  locator.kind = LOCATOR_KIND_UDPv4;
+  eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, address);
+  eprosima::fastrtps::rtps::IPLocator::setPhysicalPort(locator, static_cast<uint16_t>(port));
+  eprosima::fastrtps::rtps::RemoteServerAttributes attr;
+  attr.ReadguidPrefix("44.53.00.5f.45.50.52.4f.53.49.4d.41");  // Fast DDS server id 0
+  attr.metatrafficUnicastLocatorList.push_back(locator);
+  auto& disc = qos.wire_protocol().builtin.discovery_config;
+  disc.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+  disc.m_DiscoveryServers.clear();
+  disc.m_DiscoveryServers.push_back(attr);
+}
+
+}  // namespace
+
+Participant::Participant(const config::DdsConfig& cfg, const std::string& name) {
+  domain_ = effective_domain(cfg);
+  const std::string xml = profiles_path(cfg);
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  // Loading the same file twice is harmless; a parse error is reported by Fast DDS as an error.
+  if (factory->load_XML_profiles_file(xml) != ReturnCode_t::RETCODE_OK)
+    throw DdsError("cannot load DDS profiles from " + xml);
+  profile_name_ = config::to_string(cfg.profile);
+  // Tests and tools may pick another participant profile of the same file (e.g. local-udp).
+  if (const char* env = std::getenv("FIRL_PARTICIPANT_PROFILE"); env && *env) profile_name_ = env;
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(profile_name_, qos) != ReturnCode_t::RETCODE_OK)
+    throw DdsError("DDS participant profile '" + profile_name_ + "' not found in " + xml);
+  if (cfg.profile == config::Profile::kNetwork || cfg.profile == config::Profile::kDiscoveryServer) {
+    if (cfg.interfaces.empty() && cfg.profile == config::Profile::kNetwork)
+      throw DdsError("dds.interfaces: the network profile needs the interface addresses to use "
+                     "(e.g. [192.168.1.10]); firl never sends on unnamed interfaces");
+    if (!cfg.interfaces.empty()) set_interfaces(qos, cfg.interfaces);
+  }
+  if (cfg.profile == config::Profile::kDiscoveryServer) set_discovery_server(qos, cfg.server);
+  qos.name(name);
+  participant_ = factory->create_participant(domain_, qos);
+  if (participant_ == nullptr)
+    throw DdsError("cannot create DDS participant '" + name + "' on domain " + std::to_string(domain_) +
+                   " with profile '" + profile_name_ + "'");
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    participant_->delete_contained_entities();
+    factory->delete_participant(participant_);
+    throw DdsError("cannot create DDS publisher/subscriber for participant '" + name + "'");
+  }
+}
+
+Participant::~Participant() {
+  if (participant_ == nullptr) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Participant::topic(const std::string& topic_name, fdds::TopicDataType* type_support) {
+  std::lock_guard<std::mutex> lk(mu_);
+  if (auto* desc = participant_->lookup_topicdescription(topic_name)) return static_cast<fdds::Topic*>(desc);
+  fdds::TypeSupport ts(type_support);
+  if (participant_->find_type(ts.get_type_name()).empty()) {
+    if (ts.register_type(participant_) != ReturnCode_t::RETCODE_OK)
+      throw DdsError("cannot register DDS type " + ts.get_type_name());
+  }
+  fdds::Topic* t = participant_->create_topic(topic_name, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (t == nullptr) throw DdsError("cannot create DDS topic " + topic_name);
+  return t;
+}
+
+}  // namespace firl::dds

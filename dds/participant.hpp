@@ -1,0 +1,90 @@
+// firl's DDS layer: one participant per process, typed writers and readers of the plain message
+// structs (protocol/messages.hpp), QoS and transports from the XML profiles in idl/profiles/.
+// Every create is checked (a failure throws DdsError naming the entity and topic); teardown
+// deletes contained entities first.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+#include "config/config.hpp"
+
+namespace eprosima::fastdds::dds {
+class DomainParticipant;
+class Publisher;
+class Subscriber;
+class Topic;
+class TopicDataType;
+}  // namespace eprosima::fastdds::dds
+
+namespace firl::dds {
+
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The domain id to use: FIRL_DOMAIN from the environment if set (0..232), else the config's.
+// Throws DdsError on a malformed FIRL_DOMAIN.
+uint32_t effective_domain(const config::DdsConfig& cfg);
+
+// The XML profiles file: cfg.profiles_file, else $FIRL_PROFILES, else the installed copy, else the
+// source tree's idl/profiles/firl_profiles.xml. Throws DdsError if none exists.
+std::string profiles_path(const config::DdsConfig& cfg);
+
+// A wake-up shared by several readers: the main loop waits on it, readers notify it on data,
+// stop() wakes everyone for shutdown.
+class Signal {
+ public:
+  void notify();
+  // Waits until notified since the last wait, stopped, or the deadline passes. Returns false on
+  // timeout.
+  bool wait_until(std::chrono::steady_clock::time_point deadline);
+  bool wait_for(std::chrono::duration<double> d) {
+    return wait_until(std::chrono::steady_clock::now() +
+                      std::chrono::duration_cast<std::chrono::steady_clock::duration>(d));
+  }
+  void stop();
+  bool stopped() const { return stopped_.load(); }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  uint64_t seq_ = 0;
+  uint64_t seen_ = 0;
+  std::atomic<bool> stopped_{false};
+};
+
+class Participant {
+ public:
+  // Joins the domain with the configured profile. `name` shows in discovery tools.
+  Participant(const config::DdsConfig& cfg, const std::string& name);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
+  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
+  eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  uint32_t domain() const { return domain_; }
+  const std::string& profile_name() const { return profile_name_; }
+
+  // The topic of that name, registering the type on first use. Thread-safe.
+  eprosima::fastdds::dds::Topic* topic(const std::string& topic_name,
+                                       eprosima::fastdds::dds::TopicDataType* type_support);
+
+ private:
+  std::mutex mu_;
+  uint32_t domain_ = 0;
+  std::string profile_name_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+};
+
+}  // namespace firl::dds

@@ -1,0 +1,40 @@
+// The topics of firl and how each plain message maps to its generated DDS type.
+// TopicTraits<M> names the topic (also the name of its writer/reader QoS profile), the wire type,
+// and the conversions. Conversions from the wire validate nothing beyond the wire format; the
+// receiving component checks contents (sizes, NaN, ids, rounds) and counts rejections.
+#pragma once
+
+#include <firl/firl.h>  // generated into <build>/generated (see idl/CMakeLists.txt)
+#include <firl/firlPubSubTypes.h>
+
+#include "protocol/messages.hpp"
+
+namespace firl::dds {
+
+template <class M>
+struct TopicTraits;
+
+#define FIRL_TOPIC(Plain, WireT, topic_name)                                             \
+  template <>                                                                            \
+  struct TopicTraits<Plain> {                                                            \
+    using Wire = msg::WireT;                                                             \
+    using PubSub = msg::WireT##PubSubType;                                               \
+    static constexpr const char* kName = topic_name;                                     \
+  };                                                                                     \
+  void to_wire(const Plain& in, msg::WireT& out);                                        \
+  void from_wire(const msg::WireT& in, Plain& out);
+
+FIRL_TOPIC(Perception, Perception, "firl/perception")
+FIRL_TOPIC(Export, Export, "firl/export")
+FIRL_TOPIC(Decision, Decision, "firl/decision")
+FIRL_TOPIC(GraphStep, GraphStep, "firl/graph_step")
+FIRL_TOPIC(WeightsMsg, Weights, "firl/weights")
+FIRL_TOPIC(Control, Control, "firl/control")
+FIRL_TOPIC(Status, Status, "firl/status")
+#undef FIRL_TOPIC
+
+// All topic names, for tools that subscribe to everything (record, view).
+inline const char* const kAllTopics[] = {"firl/perception", "firl/export", "firl/decision", "firl/graph_step",
+                                         "firl/weights",    "firl/control", "firl/status"};
+
+}  // namespace firl::dds

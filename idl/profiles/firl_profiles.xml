@@ -1,0 +1,159 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!-- firl's Fast DDS 2.x profiles. Participants: `local` (default: shared memory + UDP on 127.0.0.1
+     only), `local-udp` (UDP on 127.0.0.1 only; tests that must cross the UDP stack), `network` (UDP on
+     the interfaces named in the config, multicast discovery), `discovery-server` (client of a Fast DDS
+     Discovery Server whose address comes from the config). No profile uses Fast DDS's unrestricted
+     builtin transports: firl never sends on an interface it was not told to use.
+     Writer/reader profiles are named after the topic they serve (dds/topics.hpp). -->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>firl_shm</transport_id>
+        <type>SHM</type>
+        <segment_size>8388608</segment_size>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>firl_udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList>
+          <address>127.0.0.1</address>
+        </interfaceWhiteList>
+      </transport_descriptor>
+      <!-- network: the interface list is replaced by the config's dds.interfaces at start -->
+      <transport_descriptor>
+        <transport_id>firl_udp_network</transport_id>
+        <type>UDPv4</type>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="local" is_default_profile="true">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>firl_shm</transport_id>
+          <transport_id>firl_udp_loopback</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <participant profile_name="local-udp">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>firl_udp_loopback</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <participant profile_name="network">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>firl_udp_network</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- the server locator comes from the config's dds.server (address:port) -->
+    <participant profile_name="discovery-server">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>firl_udp_network</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>CLIENT</discoveryProtocol>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- Round traffic: reliable, volatile, a few samples per agent instance. -->
+    <data_writer profile_name="firl/perception">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+    </data_writer>
+    <data_reader profile_name="firl/perception">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+    </data_reader>
+    <data_writer profile_name="firl/export">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+    </data_writer>
+    <data_reader profile_name="firl/export">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+    </data_reader>
+    <data_writer profile_name="firl/decision">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+    </data_writer>
+    <data_reader profile_name="firl/decision">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+    </data_reader>
+
+    <!-- Graph steps must all reach the learner: reliable, a deep queue for free-running mode. -->
+    <data_writer profile_name="firl/graph_step">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos></topic>
+    </data_writer>
+    <data_reader profile_name="firl/graph_step">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos></topic>
+    </data_reader>
+
+    <!-- Weights: reliable, transient-local, keep-last 1: a late or restarted agent gets the newest. -->
+    <data_writer profile_name="firl/weights">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+    </data_writer>
+    <data_reader profile_name="firl/weights">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+    </data_reader>
+
+    <!-- Control: reliable, transient-local, so a late joiner sees the current episode. -->
+    <data_writer profile_name="firl/control">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
+    </data_writer>
+    <data_reader profile_name="firl/control">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
+    </data_reader>
+
+    <!-- Status / heartbeat: reliable, keep-last 1 per (role, id). -->
+    <data_writer profile_name="firl/status">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>4096</max_samples><max_instances>4096</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+    </data_writer>
+    <data_reader profile_name="firl/status">
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>4096</max_samples><max_instances>4096</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+    </data_reader>
+  </profiles>
+</dds>
