@@ -1,1 +1,15 @@
-# filled in by the component's owner
+# firl_agent: the agent's logic as a library (field-calculus runtime, the FIRL program, policies,
+# the pure agent core and the in-memory exchange). No DDS, no libtorch.
+add_library(firl_agent
+  field.cpp
+  firl_program.cpp
+  field_following.cpp
+  learned_policy.cpp
+  agent_core.cpp
+  exchange.cpp
+)
+target_link_libraries(firl_agent
+  PUBLIC firl_protocol firl_policy
+)
+
+# --- executables (lead) ---

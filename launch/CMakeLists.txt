@@ -1,3 +1,3 @@
-# Child-process management shared by `firl` and the multi-process tests.
-add_library(firl_process process.cpp)
-target_link_libraries(firl_process PUBLIC firl_protocol)
+# Child-process management and signal handling shared by firl's executables and the tests.
+add_library(firl_process process.cpp signals.cpp)
+target_link_libraries(firl_process PUBLIC firl_protocol Threads::Threads)

@@ -1,0 +1,433 @@
+#include "coordinator/coordinator_app.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "coordinator/coverage.hpp"
+#include "coordinator/swarm_link.hpp"
+#include "coordinator/world.hpp"
+#include "dds/endpoint.hpp"
+#include "policy/policy_weights.hpp"
+
+namespace firl::coordinator {
+
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Appends rows to a CSV file, writing the header when the file is new.
+class CsvWriter {
+ public:
+  void open(const std::string& path, const std::string& header) {
+    const bool fresh = !std::filesystem::exists(path) || std::filesystem::file_size(path) == 0;
+    out_.open(path, std::ios::app);
+    if (!out_) throw std::runtime_error("cannot write " + path);
+    if (fresh) out_ << header << "\n";
+  }
+  bool is_open() const { return out_.is_open(); }
+  std::ofstream& row() { return out_; }
+  void flush() { out_.flush(); }
+
+ private:
+  std::ofstream out_;
+};
+}  // namespace
+
+struct CoordinatorApp::Impl {
+  Options opt;
+  const config::Config& cfg;
+  std::atomic<bool> stopping{false};
+  world::Model model;
+  world::CoverageRaster raster;
+
+  std::unique_ptr<dds::Participant> participant;
+  std::unique_ptr<dds::Writer<Control>> control;
+  std::unique_ptr<dds::Writer<GraphStep>> graph;
+  std::unique_ptr<dds::Writer<Status>> status_out;
+  std::unique_ptr<dds::Writer<WeightsMsg>> weights_out;
+  dds::Signal signal;
+  std::unique_ptr<dds::Reader<Status>> status_in;
+  std::unique_ptr<dds::Reader<WeightsMsg>> weights_in;
+  std::unique_ptr<SwarmLink> link;
+  InProcessSwarmLink* inproc = nullptr;
+
+  // What we know of the others.
+  std::map<uint32_t, std::pair<Status, Clock::time_point>> agents;  // by id
+  std::map<std::string, uint32_t> assigned;                          // id request token -> id
+  bool learner_seen = false;
+  Status learner;
+  uint32_t inproc_version = 0;
+  Control current_start;
+  bool episode_started = false;
+
+  CsvWriter steps_csv, episodes_csv;
+
+  explicit Impl(Options o) : opt(std::move(o)), cfg(opt.config), model(cfg.world) {}
+
+  bool inprocess() const { return cfg.coordinator.inproc; }
+  bool learned() const { return cfg.agent.policy == config::PolicyKind::kLearned; }
+  uint32_t n() const { return model.num_agents(); }
+
+  void log(const std::string& s) const {
+    std::fprintf(stderr, "[coordinator] %s\n", s.c_str());
+    std::fflush(stderr);
+  }
+
+  void setup() {
+    participant = std::make_unique<dds::Participant>(cfg.dds, "firl-coordinator");
+    control = std::make_unique<dds::Writer<Control>>(*participant);
+    graph = std::make_unique<dds::Writer<GraphStep>>(*participant);
+    status_out = std::make_unique<dds::Writer<Status>>(*participant);
+    status_in = std::make_unique<dds::Reader<Status>>(*participant, &signal);
+    if (inprocess()) {
+      auto l = std::make_unique<InProcessSwarmLink>(cfg);
+      inproc = l.get();
+      link = std::move(l);
+      if (learned() && opt.policy_file.empty()) weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
+    } else {
+      link = std::make_unique<DdsSwarmLink>(*participant, *control, n(), cfg.coordinator.decision_deadline_ms);
+    }
+    if (!opt.out_dir.empty()) {
+      std::filesystem::create_directories(opt.out_dir);
+      std::string header = "episode,round,coverage,inside,mean_reward,held,policy_version";
+      for (size_t z = 0; z < (cfg.world.phenomena.size() >= 2 ? cfg.world.phenomena.size() : 0); ++z)
+        header += ",zone" + std::to_string(z) + "_coverage,zone" + std::to_string(z) + "_inside";
+      steps_csv.open(opt.out_dir + "/steps.csv", header);
+      std::string eh = "episode,steps,coverage_final,coverage_mean,inside_final,inside_mean,reward_mean,held,epsilon,wall_s";
+      for (size_t z = 0; z < (cfg.world.phenomena.size() >= 2 ? cfg.world.phenomena.size() : 0); ++z)
+        eh += ",zone" + std::to_string(z) + "_coverage_final,zone" + std::to_string(z) + "_inside_final";
+      episodes_csv.open(opt.out_dir + "/episodes.csv", eh);
+    }
+  }
+
+  // Reads statuses: agents alive, id requests, learner progress.
+  void poll_status() {
+    std::vector<Status> in;
+    status_in->take(in);
+    for (auto& s : in) {
+      if (s.role == Role::kLearner) {
+        learner = s;
+        learner_seen = true;
+      } else if (s.role == Role::kAgent) {
+        if (s.text.rfind("id-request ", 0) == 0) {
+          assign_id(s.text.substr(11));
+        } else if (s.id < n()) {
+          agents[s.id] = {s, Clock::now()};
+        }
+      }
+    }
+  }
+
+  // Gives an agent that asked (--id auto) the lowest id nobody alive holds.
+  void assign_id(const std::string& token) {
+    uint32_t id = 0;
+    auto it = assigned.find(token);
+    if (it != assigned.end()) {
+      id = it->second;
+    } else {
+      std::set<uint32_t> taken;
+      for (const auto& [i, st] : agents)
+        if (seconds_since(st.second) < 3.0) taken.insert(i);
+      for (const auto& [t, i] : assigned) taken.insert(i);
+      while (taken.count(id)) ++id;
+      if (id >= n()) {
+        log("id request '" + token + "' refused: all " + std::to_string(n()) + " ids are taken");
+        return;
+      }
+      assigned[token] = id;
+      log("assigned id " + std::to_string(id) + " to '" + token + "'");
+    }
+    Control c;
+    c.kind = ControlKind::kAssignId;
+    c.value = id;
+    c.text = token;
+    c.num_agents = n();
+    control->write(c);
+    if (episode_started) control->write(current_start);  // keep the episode start the newest for late joiners
+  }
+
+  std::string missing_agents() const {
+    std::string s;
+    uint32_t count = 0;
+    for (uint32_t i = 0; i < n(); ++i)
+      if (!agents.count(i)) {
+        if (count < 20) s += (s.empty() ? "" : ", ") + std::to_string(i);
+        ++count;
+      }
+    if (count > 20) s += ", ...";
+    return std::to_string(count) + " of " + std::to_string(n()) + " missing: " + s;
+  }
+
+  void wait_for_agents() {
+    if (inprocess()) return;
+    const auto t0 = Clock::now();
+    log("waiting for " + std::to_string(n()) + " agents");
+    while (!stopping) {
+      poll_status();
+      if (agents.size() >= n()) break;
+      if (seconds_since(t0) > cfg.coordinator.discovery_timeout_s)
+        throw std::runtime_error("agents did not appear within " + std::to_string(cfg.coordinator.discovery_timeout_s) +
+                                 " s (coordinator.discovery_timeout_s): " + missing_agents());
+      signal.wait_for(std::chrono::milliseconds(100));
+    }
+    log("all " + std::to_string(n()) + " agents present after " + std::to_string(seconds_since(t0)) + " s");
+  }
+
+  void wait_for_learner() {
+    if (!opt.train || !opt.expect_learner || !learned()) return;
+    const auto t0 = Clock::now();
+    log("waiting for the learner's first weights");
+    while (!stopping) {
+      poll_status();
+      if (learner_seen && learner.policy_version >= 1) break;
+      if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
+        throw std::runtime_error("the learner did not publish weights within " +
+                                 std::to_string(cfg.coordinator.learner_timeout_s) + " s (is firl-learner running on domain " +
+                                 std::to_string(participant->domain()) + "?)");
+      signal.wait_for(std::chrono::milliseconds(100));
+    }
+  }
+
+  // Eval: the agents get the policy file's weights (over DDS, or directly in-process).
+  void distribute_policy_file() {
+    if (opt.policy_file.empty()) return;
+    policy::Weights w = policy::load_safetensors(opt.policy_file);
+    if (w.version == 0) w.version = 1;
+    if (w.spec.feature_set != config::to_string(cfg.feature_set()))
+      throw std::runtime_error(opt.policy_file + ": policy uses feature set '" + w.spec.feature_set +
+                               "' but the config's method '" + config::to_string(cfg.method) + "' needs '" +
+                               config::to_string(cfg.feature_set()) + "'");
+    if (inprocess()) {
+      inproc->set_network(std::make_shared<const policy::EigenQNet>(w));
+      inproc_version = w.version;
+      return;
+    }
+    weights_out = std::make_unique<dds::Writer<WeightsMsg>>(*participant);
+    weights_out->write(policy::to_message(w));
+    const auto t0 = Clock::now();
+    while (!stopping) {
+      poll_status();
+      uint32_t ready = 0;
+      for (const auto& [id, st] : agents)
+        if (st.first.policy_version >= w.version) ++ready;
+      if (ready >= n()) break;
+      if (seconds_since(t0) > cfg.coordinator.discovery_timeout_s)
+        throw std::runtime_error("only " + std::to_string(ready) + " of " + std::to_string(n()) +
+                                 " agents loaded policy version " + std::to_string(w.version) + " in time");
+      signal.wait_for(std::chrono::milliseconds(100));
+    }
+    log("all agents run policy version " + std::to_string(w.version));
+  }
+
+  // In-process training: take the newest weights from the learner; in deterministic mode wait
+  // until version >= `min_version`.
+  void refresh_inproc_weights(uint32_t min_version) {
+    if (!inproc || !weights_in) return;
+    const auto t0 = Clock::now();
+    while (true) {
+      std::vector<WeightsMsg> ws;
+      weights_in->take(ws);
+      for (const auto& m : ws) {
+        if (m.version <= inproc_version) continue;
+        try {
+          inproc->set_network(std::make_shared<const policy::EigenQNet>(policy::from_message(m)));
+          inproc_version = m.version;
+        } catch (const std::exception& e) {
+          log(std::string("rejected weights: ") + e.what());
+        }
+      }
+      if (inproc_version >= min_version || stopping) return;
+      if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
+        throw std::runtime_error("weights version " + std::to_string(min_version) + " did not arrive in time");
+      signal.wait_for(std::chrono::milliseconds(50));
+    }
+  }
+
+  // Deterministic training: wait until the learner has trained on (episode, round).
+  void wait_learner_ack(uint32_t episode, uint32_t round) {
+    const auto t0 = Clock::now();
+    while (!stopping) {
+      poll_status();
+      if (learner_seen && learner.text == "ack" &&
+          (learner.episode > episode || (learner.episode == episode && learner.round >= round)))
+        return;
+      if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
+        throw std::runtime_error("the learner did not acknowledge graph step (episode " + std::to_string(episode) +
+                                 ", round " + std::to_string(round) + ") within " +
+                                 std::to_string(cfg.coordinator.learner_timeout_s) + " s");
+      signal.wait_for(std::chrono::milliseconds(20));
+    }
+  }
+
+  float epsilon_for(uint32_t episode) const {
+    if (!opt.train) return static_cast<float>(cfg.agent.epsilon);
+    const auto& l = cfg.learner;
+    return static_cast<float>(l.eps_min + (l.eps_max - l.eps_min) * std::exp(-l.eps_decay * episode));
+  }
+
+  void publish_status(uint32_t episode, uint32_t round, const std::string& text) {
+    Status s;
+    s.role = Role::kCoordinator;
+    s.episode = episode;
+    s.round = round;
+    s.text = text;
+    status_out->write(s);
+  }
+
+  int run() {
+    setup();
+    wait_for_agents();
+    wait_for_learner();
+    distribute_policy_file();
+    const bool deterministic = opt.train && opt.expect_learner && cfg.learner.deterministic && learned();
+    const uint32_t episodes = cfg.episode.episodes;
+    const uint32_t rounds = cfg.episode.rounds;
+    const auto run_t0 = Clock::now();
+    uint32_t min_version = learner_seen ? learner.policy_version : 0;
+    const size_t zones = cfg.world.phenomena.size() >= 2 ? cfg.world.phenomena.size() : 0;
+    uint64_t total_held = 0;
+
+    for (uint32_t k = 0; k < episodes && !stopping; ++k) {
+      const uint32_t ep = opt.first_episode + k;
+      const auto ep_t0 = Clock::now();
+      world::State state = world::reset(model, cfg.seed, ep);
+      const float eps = epsilon_for(ep);
+      Control start;
+      start.kind = ControlKind::kEpisodeStart;
+      start.mode = opt.train ? RunMode::kTrain : RunMode::kEval;
+      start.episode = ep;
+      start.num_agents = n();
+      start.seed = cfg.seed;
+      start.epsilon = eps;
+      current_start = start;
+      episode_started = true;
+      link->start_episode(start);
+      if (inproc) control->write(start);  // the learner and tools follow episodes too
+      publish_status(ep, 0, "episode");
+
+      world::Neighbours nbrs = world::neighbours(model, state);
+      double cov_sum = 0, inside_sum = 0, reward_sum = 0;
+      world::Metrics last{};
+      uint32_t steps = 0, held_ep = 0;
+      for (uint32_t r = 0; r < rounds && !stopping; ++r) {
+        // Perceive
+        std::vector<Perception> perceptions(n());
+        for (uint32_t i = 0; i < n(); ++i) {
+          perceptions[i] = world::perceive(model, state, nbrs, i);
+          perceptions[i].episode = ep;
+          perceptions[i].round = r;
+          perceptions[i].min_policy_version = deterministic ? min_version : 0;
+        }
+        refresh_inproc_weights(deterministic ? min_version : 0);
+        // Decide
+        std::vector<std::optional<Decision>> decisions = link->round(perceptions);
+        std::vector<uint16_t> actions(n(), 0);
+        std::vector<bool> held(n(), false);
+        std::vector<float> features;
+        std::vector<uint32_t> versions(n(), 0);
+        features.reserve(n() * 3);
+        for (uint32_t i = 0; i < n(); ++i) {
+          const auto& d = decisions[i];
+          const bool ok = d && d->action < model.num_actions() && d->features.size() == 3;
+          if (ok) {
+            actions[i] = d->action;
+            versions[i] = d->policy_version;
+            features.insert(features.end(), d->features.begin(), d->features.end());
+          } else {
+            held[i] = true;
+            features.insert(features.end(), 3, 0.0f);
+          }
+        }
+        // Step and measure
+        world::StepResult res = world::step(model, state, actions, &held);
+        held_ep += res.held;
+        if (res.non_finite) {
+          log("episode " + std::to_string(ep) + " round " + std::to_string(r) +
+              ": non-finite state, ending the episode early");
+          break;
+        }
+        last = world::metrics(model, state, res, raster);
+        GraphStep gs = world::make_graph_step(model, state, res, last, nbrs, std::move(features), std::move(actions));
+        gs.episode = ep;
+        gs.round = r;
+        gs.last = (r + 1 == rounds);
+        gs.epsilon = eps;
+        gs.policy_versions = versions;
+        if (opt.train && learned()) graph->write(gs);
+        ++steps;
+        cov_sum += last.coverage;
+        inside_sum += last.inside;
+        reward_sum += last.mean_reward;
+        if (steps_csv.is_open()) {
+          auto& o = steps_csv.row();
+          o << ep << ',' << r << ',' << last.coverage << ',' << last.inside << ',' << last.mean_reward << ','
+            << res.held << ',' << versions[0];
+          for (size_t z = 0; z < zones; ++z)
+            o << ',' << (z < last.zones.size() ? last.zones[z].coverage : 0.0) << ','
+              << (z < last.zones.size() ? last.zones[z].inside : 0u);
+          o << '\n';
+        }
+        if (deterministic) {
+          wait_learner_ack(ep, r);
+          min_version = learner.policy_version;
+        } else {
+          poll_status();
+        }
+        nbrs = std::move(res.neighbours);
+        if (r % 50 == 0) publish_status(ep, r, "round");
+      }
+      total_held += held_ep;
+      Control end = start;
+      end.kind = ControlKind::kEpisodeEnd;
+      control->write(end);
+      const double wall = seconds_since(ep_t0);
+      if (episodes_csv.is_open() && steps > 0) {
+        auto& o = episodes_csv.row();
+        o << ep << ',' << steps << ',' << last.coverage << ',' << cov_sum / steps << ',' << last.inside << ','
+          << inside_sum / steps << ',' << reward_sum / steps << ',' << held_ep << ',' << eps << ',' << wall;
+        for (size_t z = 0; z < zones; ++z)
+          o << ',' << (z < last.zones.size() ? last.zones[z].coverage : 0.0) << ','
+            << (z < last.zones.size() ? last.zones[z].inside : 0u);
+        o << '\n';
+        episodes_csv.flush();
+        steps_csv.flush();
+      }
+      if (!opt.quiet) {
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "episode %u/%u  coverage %.3f (mean %.3f)  inside %u  reward %.3f  eps %.2f  held %u  %.1f s",
+                      k + 1, episodes, last.coverage, steps ? cov_sum / steps : 0.0, last.inside,
+                      steps ? reward_sum / steps : 0.0, eps, held_ep, wall);
+        std::printf("%s\n", line);
+        std::fflush(stdout);
+      }
+    }
+    // Tell everyone the run is over (agents and the learner exit cleanly).
+    Control bye;
+    bye.kind = ControlKind::kShutdown;
+    bye.num_agents = n();
+    control->write(bye);
+    control->wait_acked(2.0);
+    log("done: " + std::to_string(seconds_since(run_t0)) + " s, " + std::to_string(total_held) +
+        " missing decisions (held position)");
+    return stopping ? 130 : 0;
+  }
+};
+
+CoordinatorApp::CoordinatorApp(Options opt) : impl_(std::make_unique<Impl>(std::move(opt))) {}
+CoordinatorApp::~CoordinatorApp() = default;
+int CoordinatorApp::run() { return impl_->run(); }
+void CoordinatorApp::stop() {
+  impl_->stopping = true;
+  impl_->signal.stop();
+}
+
+}  // namespace firl::coordinator

@@ -1,0 +1,78 @@
+// firl-coordinator: the world. Runs episodes of synchronous rounds with firl-agent processes over
+// DDS (or the agents' code in-process with --inproc), publishes graph steps for the learner, and
+// writes steps.csv and episodes.csv into --out.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+
+#include "config/config.hpp"
+#include "coordinator/coordinator_app.hpp"
+#include "launch/signals.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App cli{"firl-coordinator: simulates the world, runs episodes, measures coverage"};
+  std::string config_path, mode = "train", out, policy_file;
+  std::vector<std::string> scenarios;
+  bool inproc = false, no_learner = false, quiet = false;
+  int64_t episodes = -1, seed = -1, first_episode = 0, domain = -1;
+  std::string agent_policy;
+  cli.add_option("--config", config_path, "YAML config (defaults: the case study)")->check(CLI::ExistingFile);
+  cli.add_option("--scenario", scenarios, "YAML files overlaid on the config, in order")->check(CLI::ExistingFile);
+  cli.add_option("--mode", mode, "train: epsilon schedule and graph steps for the learner; eval: greedy")
+      ->check(CLI::IsMember({"train", "eval"}));
+  cli.add_flag("--inproc", inproc, "host the agents' code in this process instead of firl-agent processes");
+  cli.add_flag("--no-learner", no_learner, "train mode without waiting for a learner");
+  cli.add_option("--out", out, "run folder for steps.csv and episodes.csv");
+  cli.add_option("--policy", policy_file, "eval: safetensors policy given to the agents")->check(CLI::ExistingFile);
+  cli.add_option("--agent-policy", agent_policy, "override agent.policy (learned|field-following|random)")
+      ->check(CLI::IsMember({"learned", "field-following", "random"}));
+  cli.add_option("--episodes", episodes, "episodes (runs) to play")->check(CLI::PositiveNumber);
+  cli.add_option("--first-episode", first_episode, "index of the first episode (seeds the placement)")
+      ->check(CLI::NonNegativeNumber);
+  cli.add_option("--seed", seed, "override the config's seed")->check(CLI::NonNegativeNumber);
+  cli.add_option("--domain", domain, "DDS domain id (FIRL_DOMAIN overrides)")->check(CLI::Range(0, 232));
+  cli.add_flag("--quiet", quiet, "no per-episode lines");
+  CLI11_PARSE(cli, argc, argv);
+
+  firl::coordinator::CoordinatorApp* app_ptr = nullptr;
+  std::atomic<bool> stop_requested{false};
+  firl::launch::on_termination([&] {
+    stop_requested = true;
+    if (app_ptr) app_ptr->stop();
+  });
+  try {
+    firl::coordinator::Options opt;
+    opt.config_path = config_path;
+    opt.config = config_path.empty() ? firl::config::Config{} : firl::config::load_file(config_path);
+    for (const auto& s : scenarios) firl::config::overlay_file(opt.config, s);
+    if (episodes > 0) opt.config.episode.episodes = static_cast<uint32_t>(episodes);
+    if (seed >= 0) opt.config.seed = static_cast<uint64_t>(seed);
+    if (domain >= 0) opt.config.dds.domain = static_cast<uint32_t>(domain);
+    if (inproc) opt.config.coordinator.inproc = true;
+    if (!agent_policy.empty())
+      opt.config.agent.policy = agent_policy == "learned" ? firl::config::PolicyKind::kLearned
+                                : agent_policy == "random" ? firl::config::PolicyKind::kRandom
+                                                           : firl::config::PolicyKind::kFieldFollowing;
+    opt.train = mode == "train";
+    opt.expect_learner = opt.train && !no_learner;
+    opt.policy_file = policy_file;
+    opt.out_dir = out;
+    opt.first_episode = static_cast<uint32_t>(first_episode);
+    opt.quiet = quiet;
+    if (!opt.train && opt.config.agent.policy == firl::config::PolicyKind::kLearned && policy_file.empty())
+      throw std::runtime_error("--mode eval with agent.policy learned needs --policy FILE "
+                               "(or --agent-policy field-following)");
+    firl::coordinator::CoordinatorApp app(std::move(opt));
+    app_ptr = &app;
+    if (stop_requested) app.stop();
+    const int rc = app.run();
+    app_ptr = nullptr;
+    return rc;
+  } catch (const firl::config::ConfigError& e) {
+    std::fprintf(stderr, "firl-coordinator: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "firl-coordinator: error: %s\n", e.what());
+    return 1;
+  }
+}

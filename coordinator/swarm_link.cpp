@@ -1,0 +1,78 @@
+#include "coordinator/swarm_link.hpp"
+
+#include <chrono>
+
+#include "agent/field_following.hpp"
+#include "agent/learned_policy.hpp"
+
+namespace firl::coordinator {
+
+std::unique_ptr<agent::Policy> make_policy(const config::Config& cfg, uint32_t id) {
+  switch (cfg.agent.policy) {
+    case config::PolicyKind::kFieldFollowing:
+      return std::make_unique<agent::FieldFollowingPolicy>();
+    case config::PolicyKind::kRandom:
+      (void)id;  // the core reseeds it per agent and episode
+      return std::make_unique<agent::RandomPolicy>();
+    case config::PolicyKind::kLearned:
+      break;
+  }
+  return std::make_unique<agent::LearnedPolicy>(cfg.feature_set(), cfg.world.num_actions());
+}
+
+DdsSwarmLink::DdsSwarmLink(dds::Participant& p, dds::Writer<Control>& control, uint32_t num_agents,
+                           double deadline_ms)
+    : control_(control),
+      perception_(p),
+      decision_(p, &signal_),
+      num_agents_(num_agents),
+      deadline_ms_(deadline_ms) {}
+
+void DdsSwarmLink::start_episode(const Control& c) { control_.write(c); }
+
+std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perception>& perceptions) {
+  const uint32_t round = perceptions.empty() ? 0 : perceptions[0].round;
+  const uint32_t episode = perceptions.empty() ? 0 : perceptions[0].episode;
+  for (const auto& p : perceptions) perception_.write(p);
+  std::vector<std::optional<Decision>> out(num_agents_);
+  uint32_t have = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::microseconds(static_cast<int64_t>(deadline_ms_ * 1000));
+  std::vector<Decision> batch;
+  while (have < num_agents_) {
+    batch.clear();
+    decision_.take(batch);
+    for (auto& d : batch) {
+      if (d.agent_id >= num_agents_ || d.round != round || d.episode != episode) {
+        ++stale_;
+        continue;
+      }
+      if (!out[d.agent_id]) ++have;
+      out[d.agent_id] = std::move(d);
+    }
+    if (have >= num_agents_ || !signal_.wait_until(deadline)) break;
+  }
+  if (have < num_agents_) {  // last look at what arrived while timing out
+    batch.clear();
+    decision_.take(batch);
+    for (auto& d : batch)
+      if (d.agent_id < num_agents_ && d.round == round && d.episode == episode && !out[d.agent_id])
+        out[d.agent_id] = std::move(d);
+  }
+  return out;
+}
+
+InProcessSwarmLink::InProcessSwarmLink(const config::Config& cfg)
+    : swarm_(cfg.world.num_agents(), cfg.agent, cfg.world, cfg.feature_set(),
+             [&cfg](uint32_t id) { return make_policy(cfg, id); }) {}
+
+void InProcessSwarmLink::start_episode(const Control& c) { swarm_.start_episode(c.episode, c.seed, c.epsilon); }
+
+std::vector<std::optional<Decision>> InProcessSwarmLink::round(const std::vector<Perception>& perceptions) {
+  std::vector<Decision> d = swarm_.step(perceptions);
+  std::vector<std::optional<Decision>> out;
+  out.reserve(d.size());
+  for (auto& x : d) out.emplace_back(std::move(x));
+  return out;
+}
+
+}  // namespace firl::coordinator

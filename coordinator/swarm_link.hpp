@@ -1,0 +1,69 @@
+// How the coordinator reaches its agents for one synchronous round, behind one interface: real
+// firl-agent processes over DDS, or the agents' own code hosted in-process over the in-memory
+// exchange. For the same seed and policy both give the same trajectory.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "agent/exchange.hpp"
+#include "config/config.hpp"
+#include "dds/endpoint.hpp"
+#include "policy/qnet_eigen.hpp"
+#include "protocol/messages.hpp"
+
+namespace firl::coordinator {
+
+class SwarmLink {
+ public:
+  virtual ~SwarmLink() = default;
+  // Announces the episode (control message or direct call).
+  virtual void start_episode(const Control& c) = 0;
+  // Runs one round: delivers the perceptions (index = agent id) and returns each agent's decision
+  // for this round, or nothing where it did not arrive before the deadline.
+  virtual std::vector<std::optional<Decision>> round(const std::vector<Perception>& perceptions) = 0;
+  // The newest policy version every agent can use (in-process: the hosted network's).
+  virtual std::string describe() const = 0;
+};
+
+// Real agent processes: perceptions and control out, decisions in.
+class DdsSwarmLink : public SwarmLink {
+ public:
+  DdsSwarmLink(dds::Participant& p, dds::Writer<Control>& control, uint32_t num_agents, double deadline_ms);
+  void start_episode(const Control& c) override;
+  std::vector<std::optional<Decision>> round(const std::vector<Perception>& perceptions) override;
+  std::string describe() const override { return "processes"; }
+  // Decisions that came late (a past round) or from unknown ids, ignored.
+  uint64_t stale() const { return stale_; }
+
+ private:
+  dds::Writer<Control>& control_;
+  dds::Writer<Perception> perception_;
+  dds::Signal signal_;
+  dds::Reader<Decision> decision_;
+  uint32_t num_agents_;
+  double deadline_ms_;
+  uint64_t stale_ = 0;
+};
+
+// The agents' code in this process, over the in-memory exchange.
+class InProcessSwarmLink : public SwarmLink {
+ public:
+  InProcessSwarmLink(const config::Config& cfg);
+  void start_episode(const Control& c) override;
+  std::vector<std::optional<Decision>> round(const std::vector<Perception>& perceptions) override;
+  std::string describe() const override { return "inproc"; }
+  // Gives every agent this network (learned policies only).
+  void set_network(const std::shared_ptr<const policy::EigenQNet>& net) { swarm_.set_network(net); }
+
+ private:
+  agent::InProcessSwarm swarm_;
+};
+
+// Policy for an agent of the given kind (learned starts without a network).
+std::unique_ptr<agent::Policy> make_policy(const config::Config& cfg, uint32_t id);
+
+}  // namespace firl::coordinator

@@ -1,0 +1,61 @@
+# firl default configuration: the case study of Aguzzi, Viroli and Esterle (ACSOS 2023).
+# Every key is optional; omitted keys take these values. Scenarios (launch/scenarios/*.yaml)
+# overlay their `world.phenomena` and `episode` on top of this file.
+seed: 1
+method: firl            # firl | gnn (GNN without field) | mlp
+world:
+  lattice_rows: 5       # 25 agents on a 5x5 lattice of 200 m cells over 1000 x 1000 m
+  lattice_cols: 5
+  lattice_spacing: 200
+  lattice_origin_x: 100 # centre of the first cell
+  lattice_origin_y: 100
+  jitter: 12.5          # uniform +-12.5 m on both axes, new each episode
+  comm_range: 300       # 1-hop neighbours within 300 m
+  coverage_range: 75    # omega: diameter of each agent's monitored disc
+  threshold: 0.18       # tau
+  dt: 1
+  headings: 18          # 18 headings x 3 speeds = 54 actions
+  speeds: [0, 5, 10]
+  coverage_cell: 1.0    # coverage raster, metres
+  target_distance: 75   # d* of the coverage reward term
+  phenomena:
+    - center: [750, 750]
+      amplitude: 1.0
+      sigma: 100
+      speed: 0
+episode:
+  rounds: 200
+  episodes: 100
+agent:
+  policy: learned       # learned | field-following | random
+  neighbour_timeout_rounds: 3
+  neighbour_timeout_s: 5
+  export_deadline_ms: 200
+  async_period_s: 1.0
+  epsilon: 0.0
+network:
+  hidden: 256
+  hidden2: 256
+  mlp_hidden: 64
+learner:
+  buffer: 1000
+  batch: 32
+  mlp_buffer: 10000
+  mlp_batch: 512
+  gamma: 0.99
+  lr: 0.0001
+  grad_clip: 1.0
+  huber_delta: 1.0
+  target_sync: 200
+  eps_min: 0.02
+  eps_max: 0.99
+  eps_decay: 0.1
+  weights_every: 50
+  deterministic: true
+  threads: 1
+dds:
+  profile: local        # local | network | discovery-server
+  domain: 0             # FIRL_DOMAIN overrides
+coordinator:
+  decision_deadline_ms: 500
+  discovery_timeout_s: 30

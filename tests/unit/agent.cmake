@@ -1,0 +1,8 @@
+# Unit tests of the agent library (firl_agent): field-calculus runtime, FIRL program, policies,
+# agent core and in-process swarm.
+firl_unit_test(test_field
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_field.cpp
+  LIBS firl_agent)
+firl_unit_test(test_agent_core
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_agent_core.cpp
+  LIBS firl_agent firl_policy)

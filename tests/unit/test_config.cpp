@@ -1,0 +1,113 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "config/config.hpp"
+
+using namespace firl::config;
+
+namespace {
+std::string error_of(const std::string& yaml) {
+  try {
+    load_string(yaml, "t.yaml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Config, DefaultsAreTheCaseStudy) {
+  Config c = load_string("");
+  EXPECT_EQ(c.world.num_agents(), 25u);
+  EXPECT_EQ(c.world.num_actions(), 54u);
+  EXPECT_DOUBLE_EQ(c.world.comm_range, 300.0);
+  EXPECT_DOUBLE_EQ(c.world.coverage_range, 75.0);
+  EXPECT_DOUBLE_EQ(c.world.threshold, 0.18);
+  EXPECT_EQ(c.episode.rounds, 200u);
+  EXPECT_EQ(c.episode.episodes, 100u);
+  EXPECT_EQ(c.learner.buffer, 1000u);
+  EXPECT_EQ(c.learner.batch, 32u);
+  EXPECT_DOUBLE_EQ(c.learner.gamma, 0.99);
+  EXPECT_EQ(c.learner.target_sync, 200u);
+  ASSERT_EQ(c.world.phenomena.size(), 1u);
+  EXPECT_DOUBLE_EQ(c.world.phenomena[0].center_x, 750.0);
+}
+
+TEST(Config, ShippedDefaultFileLoads) {
+  Config c = load_file(std::string(FIRL_SOURCE_DIR) + "/launch/firl.yaml");
+  EXPECT_EQ(c.world.num_agents(), 25u);
+  EXPECT_EQ(c.method, Method::kFirl);
+}
+
+TEST(Config, BadNumberNamesFileLineKeyValue) {
+  std::string e;
+  try {
+    load_file(std::string(FIRL_SOURCE_DIR) + "/launch/bad.yaml");
+  } catch (const ConfigError& err) {
+    e = err.what();
+  }
+  EXPECT_NE(e.find("launch/bad.yaml:7: key 'comm_range': expected a positive number, got 'abc'"), std::string::npos)
+      << e;
+}
+
+TEST(Config, UnknownKeyIsAnError) {
+  std::string e = error_of("world:\n  comm_rnage: 300\n");
+  EXPECT_NE(e.find("t.yaml:2: key 'comm_rnage': unknown key in 'world'"), std::string::npos) << e;
+  e = error_of("wrold: {}\n");
+  EXPECT_NE(e.find("key 'wrold': unknown key"), std::string::npos) << e;
+}
+
+TEST(Config, BadValuesAreRejectedWithWhatIsAllowed) {
+  EXPECT_NE(error_of("method: dqn\n").find("expected one of firl|gnn|mlp, got 'dqn'"), std::string::npos);
+  EXPECT_NE(error_of("world:\n  lattice_rows: -3\n").find("key 'lattice_rows': expected an integer in [1, 100], got '-3'"),
+            std::string::npos);
+  EXPECT_NE(error_of("learner:\n  gamma: 1.5\n").find("key 'gamma': expected a number in [0, 1], got '1.5'"),
+            std::string::npos);
+  EXPECT_NE(error_of("world:\n  speeds: [0, -5]\n").find("key 'speeds'"), std::string::npos);
+  EXPECT_NE(error_of("world:\n  phenomena: []\n").find("non-empty list"), std::string::npos);
+  EXPECT_NE(error_of("world:\n  phenomena:\n    - center: [1]\n").find("t.yaml:3: key 'center'"), std::string::npos);
+  EXPECT_NE(error_of("learner:\n  batch: 64\n  buffer: 10\n").find("key 'batch'"), std::string::npos);
+  EXPECT_NE(error_of("agent:\n  policy: smart\n").find("expected one of learned|field-following|random"),
+            std::string::npos);
+  EXPECT_NE(error_of("dds:\n  domain: 999\n").find("key 'domain'"), std::string::npos);
+}
+
+TEST(Config, SyntaxErrorNamesLine) {
+  std::string e = error_of("world:\n  comm_range: [1, 2\n");
+  EXPECT_NE(e.find("t.yaml:"), std::string::npos);
+  EXPECT_NE(e.find("YAML syntax error"), std::string::npos) << e;
+}
+
+TEST(Config, OverlayKeepsLastGoodStateOnError) {
+  Config c = load_string("world:\n  comm_range: 250\n");
+  const std::string path = ::testing::TempDir() + "/overlay_bad.yaml";
+  std::ofstream(path) << "world:\n  comm_range: 100\n  jitter: nope\n";
+  EXPECT_THROW(overlay_file(c, path), ConfigError);
+  EXPECT_DOUBLE_EQ(c.world.comm_range, 250.0);  // nothing of the bad file was applied
+}
+
+TEST(Config, ScenarioOverlayReplacesPhenomena) {
+  Config c = load_string("");
+  const std::string path = ::testing::TempDir() + "/two.yaml";
+  std::ofstream(path) << "world:\n  phenomena:\n    - center: [700, 700]\n    - center: [200, 200]\n"
+                         "episode:\n  episodes: 64\n";
+  overlay_file(c, path);
+  ASSERT_EQ(c.world.phenomena.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.world.phenomena[1].center_x, 200.0);
+  EXPECT_EQ(c.episode.episodes, 64u);
+  EXPECT_DOUBLE_EQ(c.world.comm_range, 300.0);
+}
+
+TEST(Config, YamlRoundTripKeepsEveryValue) {
+  Config c = load_string("seed: 42\nmethod: mlp\nworld:\n  phenomena:\n    - center_uniform: [200, 800]\n      speed: 5\n"
+                         "learner:\n  lr: 0.00025\n  deterministic: false\ndds:\n  interfaces: [10.0.0.1]\n");
+  Config d = load_string(to_yaml(c));
+  EXPECT_EQ(to_yaml(c), to_yaml(d));
+  EXPECT_EQ(d.seed, 42u);
+  EXPECT_EQ(d.method, Method::kMlp);
+  EXPECT_DOUBLE_EQ(d.learner.lr, 0.00025);
+  EXPECT_FALSE(d.learner.deterministic);
+  ASSERT_EQ(d.world.phenomena[0].center_uniform.size(), 2u);
+  ASSERT_EQ(d.dds.interfaces.size(), 1u);
+}
