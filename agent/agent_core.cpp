@@ -114,7 +114,8 @@ Decision AgentCore::decide(const std::vector<Export>& neighbour_exports_this_rou
   // This round's exports of this round's neighbours, ascending id, first of duplicates.
   std::vector<const Export*> nbrs;
   for (const Export& e : neighbour_exports_this_round) {
-    if (e.agent_id == id_ || e.episode != episode_ || e.round != perception_.round) continue;
+    // Asynchronous rounds use the latest export of each neighbour, whatever its round.
+    if (e.agent_id == id_ || e.episode != episode_ || (synchronous_ && e.round != perception_.round)) continue;
     if (e.features.size() != kFeatureDim || !all_finite(e.features)) continue;
     const bool sensed = std::any_of(perception_.neighbours.begin(), perception_.neighbours.end(),
                                     [&](const NeighbourSense& s) { return s.id == e.agent_id; });

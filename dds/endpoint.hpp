@@ -10,6 +10,8 @@
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 
 #include <atomic>
@@ -93,15 +95,27 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   // Called from the DDS thread for each message, instead of queueing it, when given.
   using Callback = std::function<void(M&&)>;
 
-  Reader(Participant& p, Signal* signal = nullptr, Callback callback = nullptr, size_t max_queue = 100000)
+  // `filter` (optional) is a DDS content filter (SQL-like, e.g. "agent_id = 3"): the reader
+  // then only gets matching samples, filtered on the writer's side where Fast DDS can.
+  Reader(Participant& p, Signal* signal = nullptr, Callback callback = nullptr, size_t max_queue = 100000,
+         const std::string& filter = "")
       : participant_(p), signal_(signal), callback_(std::move(callback)), max_queue_(max_queue) {
     namespace fdds = eprosima::fastdds::dds;
     fdds::Topic* topic = p.topic(Traits::kName, new typename Traits::PubSub());
+    fdds::TopicDescription* description = topic;
+    if (!filter.empty()) {
+      static std::atomic<int> counter{0};
+      const std::string name = std::string(Traits::kName) + "/filtered" + std::to_string(counter++);
+      filtered_ = p.get()->create_contentfilteredtopic(name, topic, filter, {});
+      if (filtered_ == nullptr)
+        throw DdsError(std::string("cannot create content filter '") + filter + "' on topic " + Traits::kName);
+      description = filtered_;
+    }
     fdds::DataReaderQos qos;
     if (p.subscriber()->get_datareader_qos_from_profile(Traits::kName, qos) !=
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       throw DdsError(std::string("no data_reader profile '") + Traits::kName + "' in the DDS profiles");
-    reader_ = p.subscriber()->create_datareader(topic, qos, this, fdds::StatusMask::all());
+    reader_ = p.subscriber()->create_datareader(description, qos, this, fdds::StatusMask::all());
     if (reader_ == nullptr) throw DdsError(detail::qos_error("reader", Traits::kName));
   }
   ~Reader() override {
@@ -109,6 +123,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
       reader_->set_listener(nullptr);
       participant_.subscriber()->delete_datareader(reader_);
     }
+    if (filtered_ != nullptr) participant_.get()->delete_contentfilteredtopic(filtered_);
   }
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
@@ -170,6 +185,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   Callback callback_;
   size_t max_queue_;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  eprosima::fastdds::dds::ContentFilteredTopic* filtered_ = nullptr;
   std::mutex mu_;
   std::deque<M> queue_;
   EndpointCounters counters_;

@@ -307,7 +307,8 @@ TEST(WorldNeighbourhood, GridEqualsBruteForceOn200RandomAgents) {
     std::vector<Vec2> pts(200);
     for (Vec2& p : pts) p = {u(rng), u(rng)};
     // Some exact-distance pairs and coincident points.
-    pts[10] = {pts[9].x + radius, pts[9].y};
+    pts[9] = {1000, 500};
+    pts[10] = {1000 + radius, 500};
     pts[11] = pts[9];
     const auto grid = radius_neighbours(pts, radius);
     const auto brute = radius_neighbours_brute(pts, radius);

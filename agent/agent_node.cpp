@@ -1,0 +1,289 @@
+#include "agent/agent_node.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <optional>
+
+#include "agent/agent_core.hpp"
+#include "agent/field_following.hpp"
+#include "agent/learned_policy.hpp"
+#include "dds/endpoint.hpp"
+#include "policy/policy_weights.hpp"
+#include "policy/qnet_eigen.hpp"
+
+namespace firl::agent {
+
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::unique_ptr<Policy> make_policy(const config::Config& cfg) {
+  switch (cfg.agent.policy) {
+    case config::PolicyKind::kFieldFollowing: return std::make_unique<FieldFollowingPolicy>();
+    case config::PolicyKind::kRandom: return std::make_unique<RandomPolicy>();
+    case config::PolicyKind::kLearned: break;
+  }
+  return std::make_unique<LearnedPolicy>(cfg.feature_set(), cfg.world.num_actions());
+}
+}  // namespace
+
+struct AgentNode::Impl {
+  NodeOptions opt;
+  const config::Config& cfg;
+  std::atomic<bool> stopping{false};
+  bool shutdown = false;
+  uint32_t id = 0;
+  std::string tag;  // for log lines
+
+  std::unique_ptr<dds::Participant> participant;
+  dds::Signal signal;
+  std::unique_ptr<dds::Reader<Control>> control_in;
+  std::unique_ptr<dds::Reader<WeightsMsg>> weights_in;
+  std::unique_ptr<dds::Reader<Export>> exports_in;
+  std::unique_ptr<dds::Reader<Perception>> perception_in;
+  std::unique_ptr<dds::Writer<Export>> export_out;
+  std::unique_ptr<dds::Writer<Decision>> decision_out;
+  std::unique_ptr<dds::Writer<Status>> status_out;
+  std::unique_ptr<AgentCore> core;
+
+  bool episode_started = false;
+  std::optional<Control> pending_start;   // newest episode start not yet applied
+  std::optional<Perception> pending;      // newest perception not yet handled
+  std::map<uint32_t, Export> latest;      // newest export of each sender
+  uint32_t weights_rejected = 0;
+  uint32_t last_round = 0;
+  Clock::time_point last_heartbeat{};
+  Clock::time_point t0 = Clock::now();
+
+  explicit Impl(NodeOptions o) : opt(std::move(o)), cfg(opt.config) {}
+
+  void log(const std::string& s) const {
+    std::fprintf(stderr, "[agent %s] %s\n", tag.c_str(), s.c_str());
+    std::fflush(stderr);
+  }
+  double now_s() const { return opt.asynchronous ? seconds_since(t0) : 0.0; }
+
+  // --id auto: ask the coordinator with a token until it answers.
+  uint32_t request_id() {
+    char host[256] = {0};
+    ::gethostname(host, sizeof host - 1);
+    const std::string token = std::string(host) + ":" + std::to_string(::getpid()) + ":" +
+                              std::to_string(Clock::now().time_since_epoch().count() % 1000000);
+    log("asking the coordinator for an id (token " + token + ")");
+    const auto start = Clock::now();
+    auto last_ask = Clock::now() - std::chrono::seconds(10);
+    while (!stopping) {
+      if (seconds_since(last_ask) > 0.5) {
+        Status s;
+        s.role = Role::kAgent;
+        s.id = 0xFFFFFFFFu;
+        s.text = "id-request " + token;
+        status_out->write(s);
+        last_ask = Clock::now();
+      }
+      std::vector<Control> cs;
+      control_in->take(cs);
+      for (const auto& c : cs) {
+        if (c.kind == ControlKind::kAssignId && c.text == token) return c.value;
+        if (c.kind == ControlKind::kEpisodeStart) pending_start = c;
+      }
+      if (seconds_since(start) > opt.id_timeout_s)
+        throw std::runtime_error("no id from the coordinator within " + std::to_string(opt.id_timeout_s) + " s");
+      signal.wait_for(std::chrono::milliseconds(100));
+    }
+    throw std::runtime_error("stopped before an id was assigned");
+  }
+
+  void setup() {
+    participant = std::make_unique<dds::Participant>(cfg.dds, "firl-agent");
+    control_in = std::make_unique<dds::Reader<Control>>(*participant, &signal);
+    status_out = std::make_unique<dds::Writer<Status>>(*participant);
+    tag = opt.id >= 0 ? std::to_string(opt.id) : "auto";
+    id = opt.id >= 0 ? static_cast<uint32_t>(opt.id) : request_id();
+    tag = std::to_string(id);
+    if (id >= cfg.world.num_agents())
+      throw std::runtime_error("id " + std::to_string(id) + " is outside the swarm of " +
+                               std::to_string(cfg.world.num_agents()) + " agents");
+    core = std::make_unique<AgentCore>(id, cfg.agent, cfg.world, cfg.feature_set(), make_policy(cfg));
+    core->set_synchronous(!opt.asynchronous);
+    if (!opt.policy_file.empty()) install(policy::load_safetensors(opt.policy_file), opt.policy_file);
+    weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
+    exports_in = std::make_unique<dds::Reader<Export>>(*participant, &signal);
+    // Only this agent's perceptions, filtered by DDS.
+    perception_in = std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000,
+                                                              "agent_id = " + std::to_string(id));
+    export_out = std::make_unique<dds::Writer<Export>>(*participant);
+    decision_out = std::make_unique<dds::Writer<Decision>>(*participant);
+    log(std::string("joined domain ") + std::to_string(participant->domain()) + " (" + participant->profile_name() +
+        ", " + (opt.asynchronous ? "asynchronous" : "synchronous") + ")");
+  }
+
+  // Swaps in new weights between rounds; a bad message is logged and the current policy kept.
+  void install(const policy::Weights& w, const std::string& from) {
+    LearnedPolicy* lp = core->learned_policy();
+    if (lp == nullptr) return;
+    if (w.spec.feature_set != config::to_string(cfg.feature_set()))
+      throw std::invalid_argument("feature set '" + w.spec.feature_set + "' but this agent computes '" +
+                                  config::to_string(cfg.feature_set()) + "'");
+    lp->set_network(std::make_shared<const policy::EigenQNet>(w));
+    log("policy version " + std::to_string(w.version) + " from " + from + " (" + w.spec.describe() + ")");
+  }
+
+  void heartbeat(bool force) {
+    if (!force && seconds_since(last_heartbeat) < 1.0) return;
+    Status s;
+    s.role = Role::kAgent;
+    s.id = id;
+    s.episode = core->episode();
+    s.round = last_round;
+    s.policy_version = core->policy().version();
+    s.rejected = core->rejected().total() + weights_rejected;
+    status_out->write(s);
+    last_heartbeat = Clock::now();
+  }
+
+  // Drains every input except perceptions; applies controls and weights.
+  void pump() {
+    std::vector<Control> cs;
+    control_in->take(cs);
+    for (auto& c : cs) {
+      if (c.kind == ControlKind::kShutdown) shutdown = true;
+      if (c.kind == ControlKind::kEpisodeStart && (!pending_start || c.episode >= pending_start->episode))
+        pending_start = c;
+    }
+    std::vector<WeightsMsg> ws;
+    weights_in->take(ws);
+    if (!ws.empty()) {
+      const WeightsMsg& m = ws.back();  // keep-last 1: the newest
+      if (m.version != core->policy().version()) {
+        try {
+          install(policy::from_message(m), "the weights topic");
+          heartbeat(true);
+        } catch (const std::exception& e) {
+          ++weights_rejected;
+          log(std::string("rejected weights version ") + std::to_string(m.version) + ": " + e.what());
+        }
+      }
+    }
+    std::vector<Export> es;
+    exports_in->take(es);
+    for (auto& e : es) {
+      if (e.agent_id == id) continue;
+      core->accept_export(e, now_s());
+      auto it = latest.find(e.agent_id);
+      if (it == latest.end() || e.episode > it->second.episode ||
+          (e.episode == it->second.episode && e.round >= it->second.round))
+        latest[e.agent_id] = std::move(e);
+    }
+    std::vector<Perception> ps;
+    perception_in->take(ps);
+    for (auto& p : ps) {
+      if (p.agent_id != id) continue;
+      if (!pending || p.episode > pending->episode || (p.episode == pending->episode && p.round > pending->round))
+        pending = std::move(p);
+    }
+  }
+
+  // Starts the episode a control message announced, if newer than the current one.
+  void apply_episode_start() {
+    if (!pending_start) return;
+    if (!episode_started || pending_start->episode != core->episode()) {
+      core->start_episode(pending_start->episode, pending_start->seed, pending_start->epsilon);
+      episode_started = true;  // `latest` stays: exports carry their episode and round
+    }
+    pending_start.reset();
+  }
+
+  // This round's exports of the perceived neighbours that have arrived.
+  std::vector<Export> round_exports(const Perception& p, uint32_t& missing) const {
+    std::vector<Export> out;
+    missing = 0;
+    for (const auto& n : p.neighbours) {
+      auto it = latest.find(n.id);
+      if (it != latest.end() && it->second.episode == p.episode &&
+          (opt.asynchronous || it->second.round == p.round))
+        out.push_back(it->second);
+      else
+        ++missing;
+    }
+    return out;
+  }
+
+  void run_round(const Perception& p) {
+    Export e;
+    try {
+      e = core->begin_round(p, now_s());
+    } catch (const std::exception& ex) {
+      log(std::string("perception rejected: ") + ex.what());
+      return;
+    }
+    export_out->write(e);
+    last_round = p.round;
+    uint32_t missing = 0;
+    if (!opt.asynchronous) {
+      // Wait for the neighbours' exports of this round, and for the weights asked for.
+      const auto deadline = Clock::now() + std::chrono::microseconds(static_cast<int64_t>(cfg.agent.export_deadline_ms * 1000));
+      while (!stopping) {
+        round_exports(p, missing);
+        if (missing == 0 || Clock::now() >= deadline) break;
+        signal.wait_until(deadline);
+        pump();
+      }
+      const auto wdeadline = Clock::now() + std::chrono::seconds(30);
+      while (!stopping && core->policy().version() < p.min_policy_version && Clock::now() < wdeadline) {
+        signal.wait_for(std::chrono::milliseconds(50));
+        pump();
+      }
+      if (core->policy().version() < p.min_policy_version)
+        log("deciding with policy version " + std::to_string(core->policy().version()) + " < " +
+            std::to_string(p.min_policy_version) + " asked for");
+    }
+    Decision d = core->decide(round_exports(p, missing));
+    decision_out->write(d);
+  }
+
+  int run() {
+    setup();
+    heartbeat(true);
+    auto next_tick = Clock::now();
+    while (!stopping && !shutdown) {
+      if (opt.asynchronous) {
+        signal.wait_until(next_tick);
+      } else {
+        signal.wait_for(std::chrono::milliseconds(200));
+      }
+      pump();
+      apply_episode_start();
+      heartbeat(false);
+      if (!pending || !episode_started) continue;
+      if (pending->episode != core->episode()) {
+        if (pending->episode < core->episode()) pending.reset();  // a past episode
+        continue;                                                 // a future one: wait for its start
+      }
+      if (opt.asynchronous) {
+        if (Clock::now() < next_tick) continue;
+        next_tick = Clock::now() + std::chrono::microseconds(static_cast<int64_t>(cfg.agent.async_period_s * 1e6));
+      }
+      Perception p = std::move(*pending);
+      pending.reset();
+      run_round(p);
+    }
+    heartbeat(true);
+    log(shutdown ? "shutdown by the coordinator" : "stopped");
+    return 0;
+  }
+};
+
+AgentNode::AgentNode(NodeOptions opt) : impl_(std::make_unique<Impl>(std::move(opt))) {}
+AgentNode::~AgentNode() = default;
+int AgentNode::run() { return impl_->run(); }
+void AgentNode::stop() {
+  impl_->stopping = true;
+  impl_->signal.stop();
+}
+
+}  // namespace firl::agent

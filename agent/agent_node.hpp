@@ -1,0 +1,40 @@
+// firl-agent's process around the pure AgentCore: DDS in and out, the round protocol, weights
+// swaps between rounds, id assignment (--id auto) and the heartbeat.
+//
+// Synchronous mode (training, evaluation, tests), per round: take this agent's perception,
+// publish the export, wait for the neighbours' exports of the same round up to
+// agent.export_deadline_ms, wait (deterministic training) for the policy version the perception
+// asks for, decide, publish the decision. Asynchronous mode (deployment): every
+// agent.async_period_s, run a round on the newest perception and the latest exports at hand.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "config/config.hpp"
+
+namespace firl::agent {
+
+struct NodeOptions {
+  config::Config config;
+  int64_t id = -1;              // -1: ask the coordinator for a free id (--id auto)
+  bool asynchronous = false;
+  std::string policy_file;      // optional safetensors policy loaded at start
+  double id_timeout_s = 30.0;   // --id auto: give up after this long without an answer
+};
+
+class AgentNode {
+ public:
+  explicit AgentNode(NodeOptions opt);
+  ~AgentNode();
+  // Runs until stop() or a shutdown control message. Returns the process exit code.
+  int run();
+  void stop();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace firl::agent
