@@ -113,9 +113,9 @@ struct AgentNode::Impl {
     if (!opt.policy_file.empty()) install(policy::load_safetensors(opt.policy_file), opt.policy_file);
     weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
     exports_in = std::make_unique<dds::Reader<Export>>(*participant, &signal);
-    // Only this agent's perceptions, filtered by DDS.
-    perception_in = std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000,
-                                                              "agent_id = " + std::to_string(id));
+    // Only this agent's perceptions: the coordinator writes each agent's in a partition of its own.
+    perception_in = std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000, "",
+                                                              dds::perception_partition(id));
     export_out = std::make_unique<dds::Writer<Export>>(*participant);
     decision_out = std::make_unique<dds::Writer<Decision>>(*participant);
     log(std::string("joined domain ") + std::to_string(participant->domain()) + " (" + participant->profile_name() +

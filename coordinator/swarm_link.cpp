@@ -22,18 +22,17 @@ std::unique_ptr<agent::Policy> make_policy(const config::Config& cfg, uint32_t i
 
 DdsSwarmLink::DdsSwarmLink(dds::Participant& p, dds::Writer<Control>& control, uint32_t num_agents,
                            double deadline_ms)
-    : control_(control),
-      perception_(p),
-      decision_(p, &signal_),
-      num_agents_(num_agents),
-      deadline_ms_(deadline_ms) {}
+    : control_(control), decision_(p, &signal_), num_agents_(num_agents), deadline_ms_(deadline_ms) {
+  for (uint32_t i = 0; i < num_agents; ++i)
+    perception_.push_back(std::make_unique<dds::Writer<Perception>>(p, dds::perception_partition(i)));
+}
 
 void DdsSwarmLink::start_episode(const Control& c) { control_.write(c); }
 
 std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perception>& perceptions) {
   const uint32_t round = perceptions.empty() ? 0 : perceptions[0].round;
   const uint32_t episode = perceptions.empty() ? 0 : perceptions[0].episode;
-  for (const auto& p : perceptions) perception_.write(p);
+  for (const auto& p : perceptions) perception_.at(p.agent_id)->write(p);
   std::vector<std::optional<Decision>> out(num_agents_);
   uint32_t have = 0;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::microseconds(static_cast<int64_t>(deadline_ms_ * 1000));

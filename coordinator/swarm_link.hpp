@@ -41,7 +41,7 @@ class DdsSwarmLink : public SwarmLink {
 
  private:
   dds::Writer<Control>& control_;
-  dds::Writer<Perception> perception_;
+  std::vector<std::unique_ptr<dds::Writer<Perception>>> perception_;  // one per agent, in its partition
   dds::Signal signal_;
   dds::Reader<Decision> decision_;
   uint32_t num_agents_;

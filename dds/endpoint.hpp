@@ -45,18 +45,30 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
  public:
   using Traits = TopicTraits<M>;
 
-  explicit Writer(Participant& p) : participant_(p) {
+  // `partition` (optional): the writer gets a publisher of its own in that DDS partition, so
+  // only readers in the same partition match (e.g. one agent's perceptions).
+  explicit Writer(Participant& p, const std::string& partition = "") : participant_(p) {
     namespace fdds = eprosima::fastdds::dds;
     fdds::Topic* topic = p.topic(Traits::kName, new typename Traits::PubSub());
+    publisher_ = p.publisher();
+    if (!partition.empty()) {
+      fdds::PublisherQos pq = fdds::PUBLISHER_QOS_DEFAULT;
+      pq.partition().push_back(partition.c_str());
+      own_publisher_ = p.get()->create_publisher(pq);
+      if (own_publisher_ == nullptr)
+        throw DdsError("cannot create DDS publisher in partition " + partition + " for topic " + Traits::kName);
+      publisher_ = own_publisher_;
+    }
     fdds::DataWriterQos qos;
-    if (p.publisher()->get_datawriter_qos_from_profile(Traits::kName, qos) !=
+    if (publisher_->get_datawriter_qos_from_profile(Traits::kName, qos) !=
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       throw DdsError(std::string("no data_writer profile '") + Traits::kName + "' in the DDS profiles");
-    writer_ = p.publisher()->create_datawriter(topic, qos, this, fdds::StatusMask::publication_matched());
+    writer_ = publisher_->create_datawriter(topic, qos, this, fdds::StatusMask::publication_matched());
     if (writer_ == nullptr) throw DdsError(detail::qos_error("writer", Traits::kName));
   }
   ~Writer() override {
-    if (writer_ != nullptr) participant_.publisher()->delete_datawriter(writer_);
+    if (writer_ != nullptr) publisher_->delete_datawriter(writer_);
+    if (own_publisher_ != nullptr) participant_.get()->delete_publisher(own_publisher_);
   }
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
@@ -84,6 +96,8 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
 
  private:
   Participant& participant_;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Publisher* own_publisher_ = nullptr;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   EndpointCounters counters_;
 };
@@ -97,11 +111,21 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
 
   // `filter` (optional) is a DDS content filter (SQL-like, e.g. "agent_id = 3"): the reader
   // then only gets matching samples, filtered on the writer's side where Fast DDS can.
+  // `partition` (optional): the reader gets a subscriber of its own in that DDS partition.
   Reader(Participant& p, Signal* signal = nullptr, Callback callback = nullptr, size_t max_queue = 100000,
-         const std::string& filter = "")
+         const std::string& filter = "", const std::string& partition = "")
       : participant_(p), signal_(signal), callback_(std::move(callback)), max_queue_(max_queue) {
     namespace fdds = eprosima::fastdds::dds;
     fdds::Topic* topic = p.topic(Traits::kName, new typename Traits::PubSub());
+    subscriber_ = p.subscriber();
+    if (!partition.empty()) {
+      fdds::SubscriberQos sq = fdds::SUBSCRIBER_QOS_DEFAULT;
+      sq.partition().push_back(partition.c_str());
+      own_subscriber_ = p.get()->create_subscriber(sq);
+      if (own_subscriber_ == nullptr)
+        throw DdsError("cannot create DDS subscriber in partition " + partition + " for topic " + Traits::kName);
+      subscriber_ = own_subscriber_;
+    }
     fdds::TopicDescription* description = topic;
     if (!filter.empty()) {
       static std::atomic<int> counter{0};
@@ -112,18 +136,19 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
       description = filtered_;
     }
     fdds::DataReaderQos qos;
-    if (p.subscriber()->get_datareader_qos_from_profile(Traits::kName, qos) !=
+    if (subscriber_->get_datareader_qos_from_profile(Traits::kName, qos) !=
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       throw DdsError(std::string("no data_reader profile '") + Traits::kName + "' in the DDS profiles");
-    reader_ = p.subscriber()->create_datareader(description, qos, this, fdds::StatusMask::all());
+    reader_ = subscriber_->create_datareader(description, qos, this, fdds::StatusMask::all());
     if (reader_ == nullptr) throw DdsError(detail::qos_error("reader", Traits::kName));
   }
   ~Reader() override {
     if (reader_ != nullptr) {
       reader_->set_listener(nullptr);
-      participant_.subscriber()->delete_datareader(reader_);
+      subscriber_->delete_datareader(reader_);
     }
     if (filtered_ != nullptr) participant_.get()->delete_contentfilteredtopic(filtered_);
+    if (own_subscriber_ != nullptr) participant_.get()->delete_subscriber(own_subscriber_);
   }
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
@@ -184,6 +209,8 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   Signal* signal_;
   Callback callback_;
   size_t max_queue_;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* own_subscriber_ = nullptr;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   eprosima::fastdds::dds::ContentFilteredTopic* filtered_ = nullptr;
   std::mutex mu_;

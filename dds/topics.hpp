@@ -7,6 +7,8 @@
 #include <firl/firl.h>  // generated into <build>/generated (see idl/CMakeLists.txt)
 #include <firl/firlPubSubTypes.h>
 
+#include <string>
+
 #include "protocol/messages.hpp"
 
 namespace firl::dds {
@@ -32,6 +34,10 @@ FIRL_TOPIC(WeightsMsg, Weights, "firl/weights")
 FIRL_TOPIC(Control, Control, "firl/control")
 FIRL_TOPIC(Status, Status, "firl/status")
 #undef FIRL_TOPIC
+
+// The DDS partition of agent `id`'s perceptions (one writer per agent on the coordinator's side,
+// so each agent receives its own perception only).
+inline std::string perception_partition(uint32_t id) { return "firl/agent/" + std::to_string(id); }
 
 // All topic names, for tools that subscribe to everything (record, view).
 inline const char* const kAllTopics[] = {"firl/perception", "firl/export", "firl/decision", "firl/graph_step",
