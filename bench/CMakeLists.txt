@@ -1,1 +1,11 @@
-# filled in by the component's owner
+# Benchmarks (Google Benchmark; built in Release). bench_policy: one agent's decision latency,
+# Eigen vs libtorch. bench_learner: DQN updates/s (run_learner_bench.sh runs the thread
+# combinations and the Python peers into one table).
+if(TARGET firl_qnet_torch)
+  add_executable(bench_policy bench_policy.cpp)
+  target_link_libraries(bench_policy PRIVATE firl_policy firl_qnet_torch benchmark::benchmark)
+endif()
+if(TARGET firl_dqn)
+  add_executable(bench_learner bench_learner.cpp)
+  target_link_libraries(bench_learner PRIVATE firl_dqn firl_replay firl_policy)
+endif()

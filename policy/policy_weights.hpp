@@ -69,5 +69,8 @@ void save_safetensors(const std::string& path, const Weights& w);
 // corrupted or foreign files.
 Weights load_safetensors(const std::string& path);
 Weights parse_safetensors(const std::string& bytes, const std::string& name);
+// The bytes save_safetensors writes (header padded with spaces to a multiple of 8, tensors in
+// the order of expected_tensors, contiguous). Throws PolicyError if validate(w) fails.
+std::string serialize_safetensors(const Weights& w);
 
 }  // namespace firl::policy

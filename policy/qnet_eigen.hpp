@@ -3,6 +3,7 @@
 // node's output equals the whole-graph forward's row for that node (decentralised execution).
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <vector>
 
@@ -23,6 +24,11 @@ class EigenQNet {
   // Throws std::invalid_argument on a wrong feature size.
   std::vector<float> q_values(const std::vector<float>& self,
                               const std::vector<const std::vector<float>*>& neighbours) const;
+
+  // Same without allocating: `self` holds spec().in floats, `neighbours` n_neighbours rows of
+  // spec().in floats (row-major, may be null when n_neighbours is 0), `out` receives
+  // spec().actions floats. Safe to call from several threads at once (scratch is per thread).
+  void q_values(const float* self, const float* neighbours, size_t n_neighbours, float* out) const;
 
   const Spec& spec() const;
   uint32_t version() const;

@@ -1,0 +1,199 @@
+#include "learner/learner_node.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "dds/endpoint.hpp"
+#include "learner/dqn.hpp"
+#include "policy/policy_weights.hpp"
+
+namespace firl::learner {
+
+using Clock = std::chrono::steady_clock;
+namespace fs = std::filesystem;
+
+struct LearnerNode::Impl {
+  LearnerOptions opt;
+  const config::Config& cfg;
+  std::atomic<bool> stopping{false};
+  bool shutdown = false;
+  std::unique_ptr<DqnTrainer> trainer;
+  std::unique_ptr<dds::Participant> participant;
+  dds::Signal signal;
+  std::unique_ptr<dds::Reader<GraphStep>> steps_in;
+  std::unique_ptr<dds::Reader<Control>> control_in;
+  std::unique_ptr<dds::Writer<WeightsMsg>> weights_out;
+  std::unique_ptr<dds::Writer<Status>> status_out;
+
+  // This episode's running sums for train_episodes.csv.
+  struct EpisodeSums {
+    uint32_t episode = 0;
+    uint32_t steps = 0;
+    double coverage = 0, reward = 0, inside = 0, loss = 0;
+    uint32_t losses = 0;
+    float epsilon = 0;
+  } ep;
+  uint32_t rejected = 0;
+  double last_loss = 0.0;
+  uint32_t last_episode = 0, last_round = 0;
+  bool any_step = false;
+  Clock::time_point t0 = Clock::now();
+  double wall_offset = 0.0;  // wall time of earlier runs (resume)
+  Clock::time_point last_heartbeat{};
+
+  explicit Impl(LearnerOptions o) : opt(std::move(o)), cfg(opt.config) {}
+
+  void log(const std::string& s) const {
+    std::fprintf(stderr, "[learner] %s\n", s.c_str());
+    std::fflush(stderr);
+  }
+  std::string ckpt_path() const { return opt.out_dir + "/checkpoints/latest.ckpt"; }
+  std::string csv_path() const { return opt.out_dir + "/train_episodes.csv"; }
+
+  void publish_weights() {
+    trainer->set_version(trainer->version() + 1);
+    weights_out->write(policy::to_message(trainer->weights(trainer->version())));
+  }
+
+  void status(const std::string& text) {
+    Status s;
+    s.role = Role::kLearner;
+    s.episode = last_episode;
+    s.round = last_round;
+    s.policy_version = trainer->version();
+    s.updates = trainer->updates();
+    s.loss = static_cast<float>(last_loss);
+    s.rejected = rejected;
+    s.text = text;
+    status_out->write(s);
+    last_heartbeat = Clock::now();
+  }
+
+  void setup() {
+    fs::create_directories(opt.out_dir + "/checkpoints");
+    trainer = std::make_unique<DqnTrainer>(cfg);
+    if (!opt.init_policy.empty()) trainer->set_weights(policy::load_safetensors(opt.init_policy));
+    if (opt.resume && fs::exists(ckpt_path())) {
+      trainer->load_checkpoint(ckpt_path());
+      log("resumed from " + ckpt_path() + ": " + std::to_string(trainer->updates()) + " updates, episode " +
+          std::to_string(trainer->episode()) + ", weights version " + std::to_string(trainer->version()));
+    }
+    participant = std::make_unique<dds::Participant>(cfg.dds, "firl-learner");
+    steps_in = std::make_unique<dds::Reader<GraphStep>>(*participant, &signal);
+    control_in = std::make_unique<dds::Reader<Control>>(*participant, &signal);
+    weights_out = std::make_unique<dds::Writer<WeightsMsg>>(*participant);
+    status_out = std::make_unique<dds::Writer<Status>>(*participant);
+    if (!fs::exists(csv_path()))
+      std::ofstream(csv_path()) << "episode,steps,coverage,reward,inside,epsilon,loss,updates,wall_s\n";
+    publish_weights();  // the initial policy: agents start with it
+    log("method " + config::to_string(cfg.method) + ", " + trainer->spec().describe() + ", buffer " +
+        std::to_string(cfg.learner.buffer) + ", batch " + std::to_string(cfg.learner.batch) + ", gamma " +
+        std::to_string(cfg.learner.gamma) + ", lr " + std::to_string(cfg.learner.lr) + ", target sync " +
+        std::to_string(cfg.learner.target_sync) + ", weights every " + std::to_string(cfg.learner.weights_every) +
+        ", threads " + std::to_string(cfg.learner.threads) + ", seed " + std::to_string(cfg.seed) +
+        (cfg.learner.deterministic ? ", deterministic" : ", free-running"));
+    status("ready");
+  }
+
+  // Appends one row to train_episodes.csv (written through a temp copy, then renamed).
+  void write_episode_row() {
+    if (ep.steps == 0) return;
+    std::ostringstream row;
+    const double wall = wall_offset + std::chrono::duration<double>(Clock::now() - t0).count();
+    row << ep.episode << ',' << ep.steps << ',' << ep.coverage / ep.steps << ',' << ep.reward / ep.steps << ','
+        << ep.inside / ep.steps << ',' << ep.epsilon << ',' << (ep.losses ? ep.loss / ep.losses : 0.0) << ','
+        << trainer->updates() << ',' << wall << '\n';
+    const std::string tmp = csv_path() + ".tmp";
+    {
+      std::ifstream in(csv_path(), std::ios::binary);
+      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+      out << in.rdbuf() << row.str();
+      if (!out) throw std::runtime_error("cannot write " + tmp);
+    }
+    fs::rename(tmp, csv_path());
+  }
+
+  void save_outputs() {
+    trainer->save_checkpoint(ckpt_path());
+    policy::save_safetensors(opt.out_dir + "/policy.safetensors", trainer->weights(trainer->version()));
+  }
+
+  void handle(const GraphStep& s) {
+    try {
+      trainer->observe(s);
+    } catch (const std::exception& e) {
+      ++rejected;
+      if (rejected <= 5) log(std::string("rejected graph step: ") + e.what());
+      return;
+    }
+    if (!any_step || s.episode != ep.episode) {
+      ep = EpisodeSums{};
+      ep.episode = s.episode;
+    }
+    any_step = true;
+    last_episode = s.episode;
+    last_round = s.round;
+    ++ep.steps;
+    ep.coverage += s.coverage;
+    ep.reward += s.mean_reward;
+    ep.inside += s.inside;
+    ep.epsilon = s.epsilon;
+    // Train: one update per round (config) once the buffer holds a batch.
+    for (uint32_t k = 0; k < cfg.learner.updates_per_round && trainer->ready(); ++k) {
+      UpdateStats u = trainer->update();
+      last_loss = u.loss;
+      ep.loss += u.loss;
+      ++ep.losses;
+      if (u.updates % cfg.learner.weights_every == 0) publish_weights();
+    }
+    if (s.last) {
+      publish_weights();
+      write_episode_row();
+      if ((s.episode + 1) % cfg.learner.checkpoint_every == 0) save_outputs();
+      char line[200];
+      std::snprintf(line, sizeof line, "episode %u: coverage %.3f reward %.3f loss %.4f updates %llu version %u",
+                    s.episode, ep.coverage / ep.steps, ep.reward / ep.steps, ep.losses ? ep.loss / ep.losses : 0.0,
+                    static_cast<unsigned long long>(trainer->updates()), trainer->version());
+      log(line);
+    }
+    status("ack");
+  }
+
+  int run() {
+    setup();
+    std::vector<GraphStep> steps;
+    std::vector<Control> cs;
+    while (!stopping && !shutdown) {
+      signal.wait_for(std::chrono::milliseconds(500));
+      cs.clear();
+      control_in->take(cs);
+      for (const auto& c : cs)
+        if (c.kind == ControlKind::kShutdown) shutdown = true;
+      steps.clear();
+      steps_in->take(steps);
+      for (const auto& s : steps) handle(s);
+      if (std::chrono::duration<double>(Clock::now() - last_heartbeat).count() > 1.0) status(any_step ? "ack" : "ready");
+    }
+    // Anything still queued, then the final outputs.
+    steps.clear();
+    steps_in->take(steps);
+    for (const auto& s : steps) handle(s);
+    save_outputs();
+    weights_out->wait_acked(2.0);
+    log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + ": " + std::to_string(trainer->updates()) +
+        " updates, policy " + opt.out_dir + "/policy.safetensors");
+    return 0;
+  }
+};
+
+LearnerNode::LearnerNode(LearnerOptions opt) : impl_(std::make_unique<Impl>(std::move(opt))) {}
+LearnerNode::~LearnerNode() = default;
+int LearnerNode::run() { return impl_->run(); }
+void LearnerNode::stop() {
+  impl_->stopping = true;
+  impl_->signal.stop();
+}
+
+}  // namespace firl::learner
