@@ -114,6 +114,15 @@ struct RecordConfig {
   std::string file = "run.mcap";
 };
 
+// What `firl launch FILE.yaml` starts on this machine.
+struct LaunchConfig {
+  bool train = true;            // mode: train (coordinator + learner + agents) or eval (no learner)
+  bool agent_processes = true;  // agents: processes (one firl-agent each) or inproc (inside the coordinator)
+  std::string out = "runs/launch";  // run folder: logs, metrics, checkpoints
+  std::string policy;           // eval: safetensors policy for the agents
+  uint32_t max_restarts = 5;    // per agent: restarts after a crash before the launch fails
+};
+
 // The whole configuration of a run.
 struct Config {
   std::string source;          // file it came from (for messages)
@@ -127,6 +136,7 @@ struct Config {
   DdsConfig dds;
   CoordinatorConfig coordinator;
   RecordConfig record;
+  LaunchConfig launch;
 
   FeatureSet feature_set() const { return method == Method::kGnn ? FeatureSet::kNoField : FeatureSet::kFirl; }
 };

@@ -38,10 +38,16 @@ class Section {
     throw ConfigError(os.str());
   }
 
-  bool has(const char* key) const { return node_ && node_.IsMap() && node_[key]; }
+  bool has(const char* key) const {
+    const YAML::Node& n = node_;
+    return n && n.IsMap() && n[key];
+  }
+  // The value under `key`, or an undefined node when absent (so `if (!n)` means "not given").
   YAML::Node raw(const char* key) {
     seen_.insert(key);
-    return node_ && node_.IsMap() ? node_[key] : YAML::Node();
+    if (!has(key)) return YAML::Node(YAML::NodeType::Undefined);
+    const YAML::Node& n = node_;
+    return n[key];
   }
 
   void number(const char* key, double& out, double lo, double hi, const char* what) {
@@ -62,7 +68,7 @@ class Section {
     if (!n) return;
     long long v = 0;
     std::ostringstream what;
-    what << "an integer in [" << lo << ", " << hi << "]";
+    what << "expected an integer in [" << lo << ", " << hi << "]";
     if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v) || v < lo || v > hi) fail(n, key, what.str(), show(n));
     out = static_cast<U>(v);
   }
@@ -277,6 +283,14 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
   rec.string("file", cfg.record.file);
   rec.finish();
 
+  Section la(top.raw("launch"), file, "launch");
+  la.choice<bool>("mode", cfg.launch.train, {{"train", true}, {"eval", false}});
+  la.choice<bool>("agents", cfg.launch.agent_processes, {{"processes", true}, {"inproc", false}});
+  la.string("out", cfg.launch.out);
+  la.string("policy", cfg.launch.policy);
+  la.integer("max_restarts", cfg.launch.max_restarts, 0, 1000);
+  la.finish();
+
   top.finish();
 }
 
@@ -455,6 +469,13 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "record" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "enabled" << YAML::Value << c.record.enabled;
   e << YAML::Key << "file" << YAML::Value << c.record.file;
+  e << YAML::EndMap;
+  e << YAML::Key << "launch" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "mode" << YAML::Value << (c.launch.train ? "train" : "eval");
+  e << YAML::Key << "agents" << YAML::Value << (c.launch.agent_processes ? "processes" : "inproc");
+  e << YAML::Key << "out" << YAML::Value << c.launch.out;
+  e << YAML::Key << "policy" << YAML::Value << c.launch.policy;
+  e << YAML::Key << "max_restarts" << YAML::Value << c.launch.max_restarts;
   e << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";

@@ -1,0 +1,411 @@
+// firl: the command users type. Subcommands:
+//   launch FILE.yaml   start coordinator, learner and agents on this machine as the config says
+//   train              train a policy (multi-process or in-process) into a run folder
+//   eval               evaluate policies (and the field-following baseline) on test scenarios
+//   plot RUN_DIR       redraw a run folder's plots
+//   record / replay / rederive   MCAP recordings of the swarm's topics (when built with recorder/)
+#include <CLI/CLI.hpp>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "config/config.hpp"
+#include "launch/process.hpp"
+#include "launch/report.hpp"
+#include "launch/signals.hpp"
+#include "launch/supervisor.hpp"
+#include "policy/policy_weights.hpp"
+#ifdef FIRL_WITH_RECORDER
+#include "recorder/commands.hpp"
+#endif
+
+namespace fs = std::filesystem;
+using namespace firl;
+
+namespace {
+
+std::atomic<launch::Supervisor*> g_supervisor{nullptr};
+std::atomic<bool> g_stop{false};
+
+// Where the shipped configs are: <prefix>/share/firl when installed, else the source tree.
+std::string share_dir() {
+  const std::string installed = launch::self_dir() + "/../share/firl";
+  if (fs::exists(installed + "/launch/firl.yaml")) return installed;
+  return FIRL_SOURCE_DIR;
+}
+
+config::Config load_config(const std::string& path) {
+  return config::load_file(path.empty() ? share_dir() + "/launch/firl.yaml" : path);
+}
+
+std::string resolve_scenario(const std::string& s) {
+  if (fs::exists(s)) return s;
+  const std::string shipped = share_dir() + "/launch/scenarios/" + s + ".yaml";
+  if (fs::exists(shipped)) return shipped;
+  throw std::runtime_error("--scenario '" + s + "': no such file, and no shipped scenario of that name "
+                           "(zone-fixed, two-zones, moving, train)");
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  std::ofstream(tmp) << text;
+  fs::rename(tmp, path);
+}
+
+// Rows (after the header) of a CSV being written by another process, and its last row's cells.
+size_t csv_progress(const std::string& path, std::vector<std::string>& header, std::vector<std::string>& last) {
+  std::ifstream in(path);
+  std::string line, prev;
+  size_t n = 0;
+  bool first = true;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    if (first) {
+      header.clear();
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) header.push_back(c);
+      first = false;
+      continue;
+    }
+    ++n;
+    prev = line;
+  }
+  last.clear();
+  std::stringstream ss(prev);
+  for (std::string c; std::getline(ss, c, ',');) last.push_back(c);
+  return n;
+}
+
+std::string cell(const std::vector<std::string>& header, const std::vector<std::string>& row, const std::string& name) {
+  for (size_t i = 0; i < header.size() && i < row.size(); ++i)
+    if (header[i] == name) return row[i];
+  return "?";
+}
+
+std::string hms(double s) {
+  if (!std::isfinite(s) || s < 0) return "--:--";
+  char b[32];
+  std::snprintf(b, sizeof b, "%d:%02d", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
+  return b;
+}
+
+// A progress bar over the coordinator's episodes.csv (a line per update when not on a terminal).
+class Progress {
+ public:
+  Progress(std::string csv, uint32_t total, std::string what, uint32_t done_before = 0)
+      : csv_(std::move(csv)), total_(total), what_(std::move(what)), before_(done_before) {}
+  void tick() {
+    std::vector<std::string> h, last;
+    const size_t n = csv_progress(csv_, h, last);
+    if (n == shown_ && !first_) return;
+    first_ = false;
+    shown_ = n;
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    const size_t done = n > before_ ? n - before_ : 0;
+    const double eta = done > 0 ? el / done * (total_ - std::min<size_t>(done, total_)) : NAN;
+    const int width = 30;
+    const int fill = total_ ? static_cast<int>(width * std::min<size_t>(done, total_) / total_) : 0;
+    std::string bar = std::string(fill, '#') + std::string(width - fill, '.');
+    char line[400];
+    std::snprintf(line, sizeof line, "%s [%s] %zu/%u  elapsed %s  ETA %s  coverage %s  reward %s", what_.c_str(),
+                  bar.c_str(), std::min<size_t>(done, total_), total_, hms(el).c_str(), hms(eta).c_str(),
+                  n ? cell(h, last, "coverage_mean").substr(0, 5).c_str() : "-",
+                  n ? cell(h, last, "reward_mean").substr(0, 6).c_str() : "-");
+    if (isatty(STDERR_FILENO))
+      std::fprintf(stderr, "\r%s", line);
+    else
+      std::fprintf(stderr, "%s\n", line);
+    std::fflush(stderr);
+  }
+  void finish() {
+    tick();
+    if (isatty(STDERR_FILENO)) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  std::string csv_;
+  uint32_t total_;
+  std::string what_;
+  size_t before_;
+  size_t shown_ = 0;
+  bool first_ = true;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+};
+
+int supervise(launch::SwarmPlan plan, Progress* progress) {
+  launch::Supervisor sup(std::move(plan));
+  g_supervisor = &sup;
+  if (g_stop) sup.stop();
+  const int rc = sup.run([&] {
+    if (progress) progress->tick();
+  });
+  g_supervisor = nullptr;
+  if (progress) progress->finish();
+  return rc;
+}
+
+// ---- launch ----
+int cmd_launch(const std::string& file, const std::string& out_override) {
+  config::Config cfg = load_config(file);
+  const std::string out = out_override.empty() ? cfg.launch.out : out_override;
+  fs::create_directories(out);
+  write_text(out + "/config.yaml", config::to_yaml(cfg));
+  launch::SwarmPlan plan;
+  plan.bin_dir = launch::self_dir();
+  plan.config_file = out + "/config.yaml";
+  plan.out_dir = out;
+  plan.train = cfg.launch.train;
+  plan.agent_processes = cfg.launch.agent_processes;
+  plan.num_agents = cfg.world.num_agents();
+  plan.max_restarts = cfg.launch.max_restarts;
+  plan.policy = cfg.launch.policy;
+  if (!plan.train && cfg.agent.policy == config::PolicyKind::kLearned && plan.policy.empty())
+    throw std::runtime_error(file + ": launch.mode eval with agent.policy learned needs launch.policy (a safetensors file)");
+  plan.coordinator_args = {"--quiet"};
+  std::fprintf(stderr, "[firl] launching %s: coordinator%s, %u agents as %s, domain %s; logs in %s/logs\n",
+               plan.train ? "training" : "evaluation", plan.train ? " + learner" : "", plan.num_agents,
+               plan.agent_processes ? "processes" : "in-process code",
+               getenv("FIRL_DOMAIN") ? getenv("FIRL_DOMAIN") : std::to_string(cfg.dds.domain).c_str(), out.c_str());
+  Progress progress(out + "/episodes.csv", cfg.episode.episodes, "episodes");
+  const int rc = supervise(plan, &progress);
+  std::fprintf(stderr, "[firl] launch %s (exit %d); run folder %s\n", rc == 0 ? "finished" : "failed", rc, out.c_str());
+  return rc;
+}
+
+// ---- train ----
+int cmd_train(const std::string& config_path, const std::string& out, const std::string& method,
+              const std::string& mode, int64_t episodes, int64_t seed, bool resume) {
+  config::Config cfg = load_config(config_path);
+  if (!method.empty()) cfg.method = config::parse_method(method);
+  if (episodes > 0) cfg.episode.episodes = static_cast<uint32_t>(episodes);
+  if (seed >= 0) cfg.seed = static_cast<uint64_t>(seed);
+  cfg.agent.policy = config::PolicyKind::kLearned;
+  cfg.coordinator.inproc = mode == "inproc";
+  fs::create_directories(out);
+  write_text(out + "/config.yaml", config::to_yaml(cfg));
+  uint32_t done = 0;
+  if (resume && fs::exists(out + "/train_episodes.csv")) {
+    done = static_cast<uint32_t>(launch::read_csv(out + "/train_episodes.csv").rows.size());
+  } else {
+    for (const char* f : {"/train_episodes.csv", "/episodes.csv", "/steps.csv"}) fs::remove(out + f);
+    resume = false;
+  }
+  if (done >= cfg.episode.episodes) {
+    std::fprintf(stderr, "[firl] %s already holds %u episodes\n", out.c_str(), done);
+  } else {
+    launch::SwarmPlan plan;
+    plan.bin_dir = launch::self_dir();
+    plan.config_file = out + "/config.yaml";
+    plan.out_dir = out;
+    plan.train = true;
+    plan.agent_processes = mode == "processes";
+    plan.num_agents = cfg.world.num_agents();
+    plan.max_restarts = cfg.launch.max_restarts;
+    plan.resume = resume;
+    plan.coordinator_args = {"--quiet", "--first-episode", std::to_string(done), "--episodes",
+                             std::to_string(cfg.episode.episodes - done)};
+    std::fprintf(stderr, "[firl] training %s (%s), %u episodes x %u rounds, %u agents as %s, seed %llu -> %s\n",
+                 config::to_string(cfg.method).c_str(), config::to_string(cfg.feature_set()).c_str(),
+                 cfg.episode.episodes, cfg.episode.rounds, cfg.world.num_agents(),
+                 plan.agent_processes ? "processes" : "in-process code", static_cast<unsigned long long>(cfg.seed),
+                 out.c_str());
+    const auto t0 = std::chrono::steady_clock::now();
+    Progress progress(out + "/episodes.csv", cfg.episode.episodes, "train", 0);
+    const int rc = supervise(plan, &progress);
+    if (rc != 0) {
+      std::fprintf(stderr, "[firl] training failed (exit %d); logs in %s/logs\n", rc, out.c_str());
+      return rc;
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::fprintf(stderr, "[firl] trained in %.1f s\n", wall);
+  }
+  launch::plot_training(out);
+  std::printf("policy: %s/policy.safetensors\nmetrics: %s/train_episodes.csv\nplots: %s/plots/\n", out.c_str(),
+              out.c_str(), out.c_str());
+  return 0;
+}
+
+// ---- eval ----
+struct PolicyArg {
+  std::string label;
+  std::string file;      // empty for the field-following baseline
+  config::Method method = config::Method::kFirl;
+};
+
+PolicyArg parse_policy_arg(const std::string& arg) {
+  PolicyArg p;
+  std::string spec = arg;
+  const auto eq = arg.find('=');
+  if (eq != std::string::npos) {
+    p.label = arg.substr(0, eq);
+    spec = arg.substr(eq + 1);
+  }
+  if (spec == "field-following") {
+    if (p.label.empty()) p.label = "field-following";
+    return p;
+  }
+  if (!fs::exists(spec)) throw std::runtime_error("--policy '" + spec + "': no such file (or use 'field-following')");
+  policy::Weights w = policy::load_safetensors(spec);  // throws a clear error for a bad file
+  p.file = spec;
+  p.method = w.spec.arch == "mlp" ? config::Method::kMlp
+             : w.spec.feature_set == "nofield" ? config::Method::kGnn
+                                               : config::Method::kFirl;
+  if (p.label.empty()) p.label = p.method == config::Method::kMlp ? "MLP" : p.method == config::Method::kGnn ? "GNN" : "FIRL";
+  return p;
+}
+
+int cmd_eval(const std::vector<std::string>& policies, const std::vector<std::string>& scenarios, uint32_t runs,
+             const std::string& out, const std::string& mode, const std::string& config_path, int64_t seed,
+             uint32_t first_episode) {
+  std::vector<PolicyArg> ps;
+  for (const auto& a : policies) ps.push_back(parse_policy_arg(a));
+  std::vector<launch::EvalRun> done;
+  fs::create_directories(out);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const auto& p : ps) {
+    for (const auto& sc : scenarios) {
+      config::Config cfg = load_config(config_path);
+      const std::string sc_file = resolve_scenario(sc);
+      config::overlay_file(cfg, sc_file);
+      const std::string sc_name = fs::path(sc_file).stem().string();
+      cfg.method = p.method;
+      cfg.episode.episodes = runs;
+      if (seed >= 0) cfg.seed = static_cast<uint64_t>(seed);
+      cfg.agent.policy = p.file.empty() ? config::PolicyKind::kFieldFollowing : config::PolicyKind::kLearned;
+      cfg.agent.epsilon = 0.0;
+      const std::string dir = out + "/runs/" + p.label + "/" + sc_name;
+      fs::create_directories(dir);
+      for (const char* f : {"/episodes.csv", "/steps.csv"}) fs::remove(dir + f);
+      write_text(dir + "/config.yaml", config::to_yaml(cfg));
+      launch::SwarmPlan plan;
+      plan.bin_dir = launch::self_dir();
+      plan.config_file = dir + "/config.yaml";
+      plan.out_dir = dir;
+      plan.train = false;
+      plan.agent_processes = mode == "processes";
+      plan.num_agents = cfg.world.num_agents();
+      plan.policy = p.file;
+      plan.coordinator_args = {"--quiet", "--first-episode", std::to_string(first_episode)};
+      Progress progress(dir + "/episodes.csv", runs, p.label + " " + sc_name);
+      const int rc = supervise(plan, &progress);
+      if (rc != 0) {
+        std::fprintf(stderr, "[firl] evaluation of %s on %s failed (exit %d); logs in %s/logs\n", p.label.c_str(),
+                     sc_name.c_str(), rc, dir.c_str());
+        return rc;
+      }
+      done.push_back({p.label, sc_name, dir});
+    }
+  }
+  launch::write_eval_report(out, done);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::fprintf(stderr, "[firl] evaluated %zu policies x %zu scenarios x %u runs in %.1f s\n", ps.size(),
+               scenarios.size(), runs, wall);
+  std::ifstream md(out + "/summary.md");
+  std::printf("%s", std::string(std::istreambuf_iterator<char>(md), {}).c_str());
+  std::printf("\nreport: %s/summary.md, %s/summary.json, plots in %s/plots/\n", out.c_str(), out.c_str(), out.c_str());
+  return 0;
+}
+
+int cmd_plot(const std::string& dir) {
+  bool any = false;
+  if (fs::exists(dir + "/train_episodes.csv")) {
+    launch::plot_training(dir);
+    any = true;
+  }
+  if (fs::exists(dir + "/eval_index.json")) {
+    launch::redo_eval_report(dir);
+    any = true;
+  }
+  if (!any) throw std::runtime_error(dir + ": no train_episodes.csv or eval_index.json to plot");
+  std::printf("plots: %s/plots/\n", dir.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+#ifdef FIRL_WITH_RECORDER
+  // MCAP tools parse their own arguments.
+  if (argc >= 2) {
+    const std::string sub = argv[1];
+    if (sub == "record" || sub == "replay" || sub == "rederive") {
+      std::string name = "firl " + sub;
+      std::vector<char*> args = {name.data()};
+      for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
+      if (sub == "record") return recorder::record_main(static_cast<int>(args.size()), args.data());
+      if (sub == "replay") return recorder::replay_main(static_cast<int>(args.size()), args.data());
+      return recorder::rederive_main(static_cast<int>(args.size()), args.data());
+    }
+  }
+#endif
+  CLI::App cli{"firl: Field-Informed Reinforcement Learning swarms over DDS"};
+  cli.require_subcommand(1);
+
+  auto* launch_cmd = cli.add_subcommand("launch", "start coordinator, learner and agents on this machine");
+  std::string launch_file, launch_out;
+  launch_cmd->add_option("file", launch_file, "YAML config (its launch: section says what to start)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  launch_cmd->add_option("--out", launch_out, "run folder (default: launch.out of the config)");
+
+  auto* train = cli.add_subcommand("train", "train a policy; writes a run folder");
+  std::string t_config, t_out = "runs/train", t_method, t_mode = "processes";
+  int64_t t_episodes = -1, t_seed = -1;
+  bool t_resume = false;
+  train->add_option("--config", t_config, "YAML config (default: the shipped launch/firl.yaml)")->check(CLI::ExistingFile);
+  train->add_option("--out", t_out, "run folder")->capture_default_str();
+  train->add_option("--method", t_method, "firl | gnn | mlp (default: the config's)")
+      ->check(CLI::IsMember({"firl", "gnn", "mlp"}));
+  train->add_option("--mode", t_mode, "processes (one firl-agent each) | inproc (agents inside the coordinator)")
+      ->check(CLI::IsMember({"processes", "inproc"}))
+      ->capture_default_str();
+  train->add_option("--episodes", t_episodes, "training episodes")->check(CLI::PositiveNumber);
+  train->add_option("--seed", t_seed, "seed (placement, phenomena, exploration, network init)")->check(CLI::NonNegativeNumber);
+  train->add_flag("--resume", t_resume, "continue the run folder's training from its checkpoint");
+
+  auto* eval = cli.add_subcommand("eval", "evaluate policies on test scenarios; writes a report");
+  std::vector<std::string> e_policies, e_scenarios;
+  std::string e_out = "runs/eval", e_mode = "inproc", e_config;
+  uint32_t e_runs = 64, e_first = 1000;
+  int64_t e_seed = -1;
+  eval->add_option("--policy", e_policies,
+                   "safetensors policy, LABEL=FILE, or 'field-following' (the manual baseline); repeatable")
+      ->required();
+  eval->add_option("--scenario", e_scenarios, "zone-fixed | two-zones | moving | FILE.yaml; repeatable")->required();
+  eval->add_option("--runs", e_runs, "runs per scenario")->check(CLI::PositiveNumber)->capture_default_str();
+  eval->add_option("--out", e_out, "report folder")->capture_default_str();
+  eval->add_option("--mode", e_mode, "inproc | processes")->check(CLI::IsMember({"processes", "inproc"}))->capture_default_str();
+  eval->add_option("--config", e_config, "base YAML config")->check(CLI::ExistingFile);
+  eval->add_option("--seed", e_seed, "seed")->check(CLI::NonNegativeNumber);
+  eval->add_option("--first-episode", e_first, "episode index of the first run (keeps test placements apart from training)")
+      ->capture_default_str();
+
+  auto* plot_cmd = cli.add_subcommand("plot", "redraw the plots of a run folder");
+  std::string p_dir;
+  plot_cmd->add_option("run_dir", p_dir, "train or eval run folder")->required()->check(CLI::ExistingDirectory);
+
+  CLI11_PARSE(cli, argc, argv);
+
+  launch::on_termination([] {
+    g_stop = true;
+    if (auto* s = g_supervisor.load()) s->stop();
+  });
+  try {
+    if (*launch_cmd) return cmd_launch(launch_file, launch_out);
+    if (*train) return cmd_train(t_config, t_out, t_method, t_mode, t_episodes, t_seed, t_resume);
+    if (*eval) return cmd_eval(e_policies, e_scenarios, e_runs, e_out, e_mode, e_config, e_seed, e_first);
+    if (*plot_cmd) return cmd_plot(p_dir);
+  } catch (const config::ConfigError& e) {
+    std::fprintf(stderr, "firl: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "firl: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

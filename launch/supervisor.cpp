@@ -1,0 +1,160 @@
+#include "launch/supervisor.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <thread>
+
+#include "launch/process.hpp"
+
+namespace firl::launch {
+
+using Clock = std::chrono::steady_clock;
+
+namespace {
+void say(const std::string& s) {
+  std::fprintf(stderr, "[firl] %s\n", s.c_str());
+  std::fflush(stderr);
+}
+}  // namespace
+
+void clean_shared_memory() {
+  // `fastdds shm clean` (fastdds-tools) removes only segments whose owners are gone.
+  if (std::system("command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1") != 0) {
+    // Not installed or nothing to clean: leftovers are harmless for later runs.
+  }
+}
+
+Supervisor::Supervisor(SwarmPlan plan) : plan_(std::move(plan)) {
+  log_dir_ = plan_.out_dir + "/logs";
+  std::filesystem::create_directories(log_dir_);
+}
+
+int Supervisor::run(const std::function<void()>& tick) {
+  const std::string cfg = plan_.config_file;
+  auto learner_argv = [&](bool resume) {
+    std::vector<std::string> a = {plan_.bin_dir + "/firl-learner", "--config", cfg, "--out", plan_.out_dir};
+    if (resume) a.push_back("--resume");
+    return a;
+  };
+  auto agent_argv = [&](uint32_t id) {
+    std::vector<std::string> a = {plan_.bin_dir + "/firl-agent", "--config", cfg, "--id", std::to_string(id)};
+    if (!plan_.agent_policy.empty()) {
+      a.push_back("--agent-policy");
+      a.push_back(plan_.agent_policy);
+    }
+    return a;
+  };
+  std::map<std::string, std::string> learner_env = plan_.env;
+  if (!learner_env.count("OPENBLAS_NUM_THREADS")) learner_env["OPENBLAS_NUM_THREADS"] = "2";  // fastest here (bench/)
+
+  // The learner first (it publishes the initial weights), then the agents, then the coordinator.
+  std::unique_ptr<Child> learner;
+  uint32_t learner_restarts = 0;
+  if (plan_.train) learner = std::make_unique<Child>(learner_argv(plan_.resume), learner_env, log_dir_ + "/learner.log", "learner");
+  struct AgentSlot {
+    std::unique_ptr<Child> child;
+    uint32_t restarts = 0;
+    Clock::time_point restart_at{};
+    bool waiting = false;
+    bool done = false;  // exited 0: told to shut down
+  };
+  std::vector<AgentSlot> agents(plan_.agent_processes ? plan_.num_agents : 0);
+  for (uint32_t i = 0; i < agents.size(); ++i)
+    agents[i].child = std::make_unique<Child>(agent_argv(i), plan_.env, log_dir_ + "/agent_" + std::to_string(i) + ".log",
+                                              "agent " + std::to_string(i));
+  std::vector<std::string> ca = {plan_.bin_dir + "/firl-coordinator", "--config", cfg, "--mode",
+                                 plan_.train ? "train" : "eval", "--out", plan_.out_dir};
+  if (!plan_.agent_processes) ca.push_back("--inproc");
+  if (!plan_.policy.empty()) {
+    ca.push_back("--policy");
+    ca.push_back(plan_.policy);
+  }
+  if (!plan_.agent_policy.empty()) {
+    ca.push_back("--agent-policy");
+    ca.push_back(plan_.agent_policy);
+  }
+  ca.insert(ca.end(), plan_.coordinator_args.begin(), plan_.coordinator_args.end());
+  Child coordinator(ca, plan_.env, log_dir_ + "/coordinator.log", "coordinator");
+
+  int rc = 0;
+  bool failed = false;
+  while (true) {
+    if (tick) tick();
+    if (stop_) {
+      say("stopping every process");
+      rc = 130;
+      break;
+    }
+    if (!coordinator.running()) {
+      rc = coordinator.status();
+      if (rc != 0) say("the coordinator failed (exit " + std::to_string(rc) + "): see " + log_dir_ + "/coordinator.log");
+      break;
+    }
+    // Restart crashed agents with back-off; they rejoin and get the newest weights.
+    for (uint32_t i = 0; i < agents.size(); ++i) {
+      AgentSlot& s = agents[i];
+      if (s.done) continue;
+      if (!s.waiting && !s.child->running()) {
+        if (s.child->status() == 0) {
+          s.done = true;
+          continue;
+        }
+        if (s.restarts >= plan_.max_restarts) {
+          say("agent " + std::to_string(i) + " crashed " + std::to_string(s.restarts + 1) + " times: giving up");
+          failed = true;
+          stop_ = true;
+          break;
+        }
+        const double backoff = std::min(8.0, 0.5 * (1u << std::min(s.restarts, 4u)));
+        say("agent " + std::to_string(i) + " exited (status " + std::to_string(s.child->status()) +
+            "); restarting in " + std::to_string(backoff).substr(0, 3) + " s");
+        s.waiting = true;
+        s.restart_at = Clock::now() + std::chrono::milliseconds(static_cast<int>(backoff * 1000));
+      }
+      if (s.waiting && Clock::now() >= s.restart_at) {
+        s.child = std::make_unique<Child>(agent_argv(i), plan_.env, log_dir_ + "/agent_" + std::to_string(i) + ".log",
+                                          "agent " + std::to_string(i));
+        s.waiting = false;
+        ++s.restarts;
+        ++restarts_;
+      }
+    }
+    if (learner && !learner->running() && learner->status() != 0) {
+      if (learner_restarts >= plan_.max_restarts) {
+        say("the learner crashed too often: giving up");
+        failed = true;
+        stop_ = true;
+      } else {
+        say("the learner exited (status " + std::to_string(learner->status()) + "); restarting from its checkpoint");
+        learner = std::make_unique<Child>(learner_argv(true), learner_env, log_dir_ + "/learner.log", "learner");
+        ++learner_restarts;
+        ++restarts_;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  if (tick) tick();
+  // The coordinator's shutdown message ends agents and learner; give them time to save.
+  if (rc == 0) {
+    if (learner && !learner->wait(std::chrono::seconds(120))) say("the learner did not exit: stopping it");
+    for (auto& s : agents)
+      if (s.child) s.child->wait(std::chrono::seconds(10));
+  }
+  coordinator.stop(std::chrono::seconds(5));
+  if (learner) {
+    learner->stop(std::chrono::seconds(30));
+    if (rc == 0 && learner->status() != 0) {
+      say("the learner failed (exit " + std::to_string(learner->status()) + "): see " + log_dir_ + "/learner.log");
+      failed = true;
+    }
+  }
+  for (auto& s : agents)
+    if (s.child) s.child->stop(std::chrono::seconds(5));
+  clean_shared_memory();
+  if (rc == 0 && failed) rc = 1;
+  return rc;
+}
+
+}  // namespace firl::launch

@@ -1,0 +1,52 @@
+// Starts and supervises one swarm on this machine: the learner (when training), N firl-agent
+// processes (unless the agents run in-process) and the coordinator, each with its log file in
+// the run folder. An agent that crashes is restarted with back-off and rejoins; a crashed learner
+// restarts from its checkpoint. stop() (Ctrl-C, SIGTERM) stops every child; run() returns
+// non-zero if something failed. Children are tracked and stopped by pid, never by name.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace firl::launch {
+
+struct SwarmPlan {
+  std::string bin_dir;                    // where firl-agent, firl-coordinator, firl-learner are
+  std::string config_file;                // the config every process reads
+  std::string out_dir;                    // run folder (logs/ go here)
+  bool train = true;                      // start a learner, coordinator in train mode
+  bool agent_processes = true;            // false: the coordinator hosts the agents (--inproc)
+  uint32_t num_agents = 25;
+  uint32_t max_restarts = 5;              // per agent
+  std::string policy;                     // eval: policy file for the coordinator to hand out
+  std::string agent_policy;               // eval: override agent.policy (e.g. field-following)
+  std::vector<std::string> coordinator_args;  // extra arguments (--episodes, --first-episode ...)
+  bool resume = false;                    // the learner resumes from its checkpoint
+  std::map<std::string, std::string> env; // extra environment for every child
+};
+
+class Supervisor {
+ public:
+  explicit Supervisor(SwarmPlan plan);
+  // Runs until the coordinator ends (or stop()); `tick` is called about every 200 ms.
+  // Returns 0 when the coordinator finished its episodes and nothing failed beyond repair.
+  int run(const std::function<void()>& tick = nullptr);
+  void stop() { stop_ = true; }
+  // Restarts performed so far (agents and learner).
+  uint32_t restarts() const { return restarts_; }
+  const std::string& log_dir() const { return log_dir_; }
+
+ private:
+  SwarmPlan plan_;
+  std::string log_dir_;
+  std::atomic<bool> stop_{false};
+  uint32_t restarts_ = 0;
+};
+
+// Removes Fast DDS shared-memory files no live process uses (left by SIGKILLed children).
+void clean_shared_memory();
+
+}  // namespace firl::launch
