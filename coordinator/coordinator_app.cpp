@@ -374,6 +374,7 @@ struct CoordinatorApp::Impl {
             o << ',' << (z < last.zones.size() ? last.zones[z].coverage : 0.0) << ','
               << (z < last.zones.size() ? last.zones[z].inside : 0u);
           o << '\n';
+          steps_csv.flush();  // readable while the run goes on
         }
         if (deterministic) {
           wait_learner_ack(ep, r);

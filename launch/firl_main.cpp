@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include "config/config.hpp"
 #include "launch/process.hpp"
@@ -343,6 +344,14 @@ int main(int argc, char** argv) {
     }
   }
 #endif
+  if (argc >= 2 && argv[1][0] != '-') {
+    static const std::set<std::string> known = {"launch", "train", "eval", "plot", "record", "replay", "rederive"};
+    if (!known.count(argv[1])) {
+      std::fprintf(stderr, "firl: unknown command '%s' (expected launch, train, eval, plot, record, replay or rederive; "
+                   "see firl --help)\n", argv[1]);
+      return 2;
+    }
+  }
   CLI::App cli{"firl: Field-Informed Reinforcement Learning swarms over DDS"};
   cli.require_subcommand(1);
 

@@ -1,0 +1,126 @@
+// `firl launch` and the firl command from outside: a small swarm of real processes, an agent
+// SIGKILLed mid-episode is restarted and the episode completes; SIGINT stops every child; bad
+// command lines get a usage error naming the argument.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+
+#include "harness.hpp"
+
+using namespace firl;
+using namespace firl::testing;
+
+namespace {
+
+// Child pids of `parent` (from /proc), to find the processes firl launch started.
+std::set<pid_t> children_of(pid_t parent) {
+  std::set<pid_t> out;
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream st(e.path() / "stat");
+    std::string line;
+    if (!std::getline(st, line)) continue;
+    const auto close = line.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(line.substr(close + 2));
+    char state;
+    pid_t ppid;
+    rest >> state >> ppid;
+    if (ppid == parent && state != 'Z') out.insert(static_cast<pid_t>(std::stol(name)));
+  }
+  return out;
+}
+
+std::string cmdline(pid_t pid) {
+  std::string s = slurp("/proc/" + std::to_string(pid) + "/cmdline");
+  for (auto& c : s)
+    if (c == '\0') c = ' ';
+  return s;
+}
+
+std::string write_config(const std::string& dir, const std::string& body) {
+  const std::string path = dir + "/swarm.yaml";
+  std::ofstream(path) << body;
+  return path;
+}
+
+const char* kSmallSwarm =
+    "world: {lattice_rows: 3, lattice_cols: 3}\n"
+    "episode: {rounds: 150, episodes: 1}\n"
+    "agent: {policy: field-following}\n"
+    "coordinator: {discovery_timeout_s: 30, decision_deadline_ms: 300}\n";
+
+}  // namespace
+
+TEST(Launch, KilledAgentIsRestartedAndTheEpisodeCompletes) {
+  const std::string dir = run_dir("launch_restart");
+  const std::string cfg = write_config(dir, std::string(kSmallSwarm) + "launch: {mode: eval, out: " + dir + "/run}\n");
+  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "121"}}, dir + "/firl.log");
+  // Wait until the episode runs (steps.csv grows), then SIGKILL agent 4.
+  ASSERT_TRUE(eventually([&] { return count_lines_with(slurp(dir + "/run/steps.csv"), "0,") > 20; },
+                         std::chrono::seconds(60)))
+      << slurp(dir + "/firl.log");
+  pid_t victim = -1;
+  for (pid_t p : children_of(firl.pid()))
+    if (cmdline(p).find("firl-agent") != std::string::npos && cmdline(p).find("--id 4") != std::string::npos) victim = p;
+  ASSERT_GT(victim, 0);
+  ASSERT_EQ(::kill(victim, SIGKILL), 0);
+  ASSERT_TRUE(firl.wait(std::chrono::seconds(120))) << slurp(dir + "/firl.log");
+  EXPECT_EQ(firl.status(), 0) << slurp(dir + "/firl.log");
+  const std::string log = slurp(dir + "/firl.log");
+  EXPECT_NE(log.find("agent 4 exited"), std::string::npos) << log;
+  // The episode completed: 150 rounds in steps.csv, and the restarted agent rejoined.
+  size_t rows = 0;
+  std::istringstream in(slurp(dir + "/run/steps.csv"));
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0]))) ++rows;
+  EXPECT_EQ(rows, 150u);
+  EXPECT_GE(count_lines_with(slurp(dir + "/run/logs/agent_4.log"), "joined domain"), 2u);
+}
+
+TEST(Launch, SigintStopsEveryChild) {
+  const std::string dir = run_dir("launch_sigint");
+  const std::string cfg = write_config(
+      dir, "world: {lattice_rows: 2, lattice_cols: 2}\nepisode: {rounds: 100000, episodes: 1}\n"
+           "agent: {policy: field-following}\nlaunch: {mode: eval, out: " + dir + "/run}\n");
+  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "122"}}, dir + "/firl.log");
+  std::set<pid_t> kids;
+  ASSERT_TRUE(eventually(
+      [&] {
+        kids = children_of(firl.pid());
+        return kids.size() >= 5 && count_lines_with(slurp(dir + "/run/steps.csv"), "0,") > 5;
+      },
+      std::chrono::seconds(60)))
+      << slurp(dir + "/firl.log");
+  firl.signal(SIGINT);
+  ASSERT_TRUE(firl.wait(std::chrono::seconds(30))) << slurp(dir + "/firl.log");
+  EXPECT_NE(firl.status(), 0);  // interrupted: not a success
+  for (pid_t p : kids) EXPECT_NE(::kill(p, 0), 0) << "child " << p << " still alive: " << cmdline(p);
+}
+
+TEST(Launch, BadCommandLinesNameTheArgument) {
+  const std::string dir = run_dir("launch_cli");
+  launch::Child a({bin("firl"), "train", "--episodes", "zero"}, {}, dir + "/a.log");
+  ASSERT_TRUE(a.wait(std::chrono::seconds(10)));
+  EXPECT_NE(a.status(), 0);
+  EXPECT_NE(slurp(dir + "/a.log").find("--episodes"), std::string::npos) << slurp(dir + "/a.log");
+  launch::Child b({bin("firl"), "eval", "--policy", "field-following", "--scenario", "nowhere"}, {}, dir + "/b.log");
+  ASSERT_TRUE(b.wait(std::chrono::seconds(10)));
+  EXPECT_NE(b.status(), 0);
+  EXPECT_NE(slurp(dir + "/b.log").find("--scenario 'nowhere'"), std::string::npos) << slurp(dir + "/b.log");
+  launch::Child c({bin("firl"), "frobnicate"}, {}, dir + "/c.log");
+  ASSERT_TRUE(c.wait(std::chrono::seconds(10)));
+  EXPECT_NE(c.status(), 0);
+  EXPECT_NE(slurp(dir + "/c.log").find("frobnicate"), std::string::npos) << slurp(dir + "/c.log");
+  launch::Child d({bin("firl"), "launch", source("launch/bad.yaml")}, {}, dir + "/d.log");
+  ASSERT_TRUE(d.wait(std::chrono::seconds(10)));
+  EXPECT_EQ(d.status(), 2);
+  EXPECT_NE(slurp(dir + "/d.log").find("bad.yaml:7: key 'comm_range': expected a positive number, got 'abc'"),
+            std::string::npos)
+      << slurp(dir + "/d.log");
+}
