@@ -10,6 +10,10 @@
 #include <fastrtps/utils/IPLocator.h>
 #include <firl/firlTypeObject.h>
 
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
+
 #include <cstdlib>
 #include <fstream>
 #include <unistd.h>
@@ -82,12 +86,33 @@ void Signal::stop() {
 
 namespace {
 
+// An interface given by name (e.g. eth0) becomes its IPv4 address; addresses stay as they are.
+std::string interface_address(const std::string& name) {
+  in_addr a{};
+  if (inet_pton(AF_INET, name.c_str(), &a) == 1) return name;
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) throw DdsError("dds.interfaces: cannot list the network interfaces");
+  std::string found;
+  for (ifaddrs* i = list; i != nullptr; i = i->ifa_next)
+    if (i->ifa_addr && i->ifa_addr->sa_family == AF_INET && name == i->ifa_name) {
+      char buf[INET_ADDRSTRLEN];
+      inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(i->ifa_addr)->sin_addr, buf, sizeof buf);
+      found = buf;
+      break;
+    }
+  freeifaddrs(list);
+  if (found.empty()) throw DdsError("dds.interfaces: no interface '" + name + "' with an IPv4 address on this host");
+  return found;
+}
+
 // Replaces the whitelist of every UDPv4 transport in the QoS with `interfaces`.
 void set_interfaces(fdds::DomainParticipantQos& qos, const std::vector<std::string>& interfaces) {
+  std::vector<std::string> addresses;
+  for (const auto& i : interfaces) addresses.push_back(interface_address(i));
   for (auto& t : qos.transport().user_transports) {
     auto udp = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(t);
     if (!udp) continue;
-    udp->interfaceWhiteList = interfaces;
+    udp->interfaceWhiteList = addresses;
   }
 }
 

@@ -9,7 +9,7 @@ PKGS=(
   libtorch-dev libopenblas0-pthread
   libeigen3-dev libyaml-cpp-dev
   googletest libgtest-dev libbenchmark-dev
-  libcli11-dev libspdlog-dev nlohmann-json3-dev
+  libcli11-dev nlohmann-json3-dev
   libzstd-dev liblz4-dev
   gnuplot-nox procps iproute2
 )
