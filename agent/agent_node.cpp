@@ -1,11 +1,14 @@
 #include "agent/agent_node.hpp"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <map>
+#include <mutex>
 #include <optional>
+#include <set>
 
 #include "agent/agent_core.hpp"
 #include "agent/field_following.hpp"
@@ -54,6 +57,28 @@ struct AgentNode::Impl {
   std::optional<Control> pending_start;   // newest episode start not yet applied
   std::optional<Perception> pending;      // newest perception not yet handled
   std::map<uint32_t, Export> latest;      // newest export of each sender
+
+  // Exports arrive on the DDS listener thread. They queue here, and the main thread is woken only
+  // when the last awaited neighbour export of the current round has come (or for anything else
+  // when no round is waiting): one wake-up per round instead of one per export.
+  std::mutex inbox_mu;
+  std::vector<Export> inbox;
+  bool awaiting = false;
+  uint32_t await_episode = 0, await_round = 0;
+  std::set<uint32_t> await_ids;  // neighbours whose export of (await_episode, await_round) is missing
+
+  void on_export(Export&& e) {
+    bool wake = false;
+    {
+      std::lock_guard<std::mutex> lk(inbox_mu);
+      if (awaiting && e.episode == await_episode && e.round == await_round && await_ids.erase(e.agent_id) &&
+          await_ids.empty())
+        wake = true;
+      if (!awaiting) wake = true;
+      inbox.push_back(std::move(e));
+    }
+    if (wake) signal.notify();
+  }
   uint32_t weights_rejected = 0;
   uint32_t last_round = 0;
   Clock::time_point last_heartbeat{};
@@ -112,7 +137,8 @@ struct AgentNode::Impl {
     core->set_synchronous(!opt.asynchronous);
     if (!opt.policy_file.empty()) install(policy::load_safetensors(opt.policy_file), opt.policy_file);
     weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
-    exports_in = std::make_unique<dds::Reader<Export>>(*participant, &signal);
+    exports_in = std::make_unique<dds::Reader<Export>>(*participant, nullptr,
+                                                        [this](Export&& e) { on_export(std::move(e)); });
     // Only this agent's perceptions: the coordinator writes each agent's in a partition of its own.
     perception_in = std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000, "",
                                                               dds::perception_partition(id));
@@ -170,7 +196,10 @@ struct AgentNode::Impl {
       }
     }
     std::vector<Export> es;
-    exports_in->take(es);
+    {
+      std::lock_guard<std::mutex> lk(inbox_mu);
+      es.swap(inbox);
+    }
     for (auto& e : es) {
       if (e.agent_id == id) continue;
       core->accept_export(e, now_s());
@@ -227,11 +256,28 @@ struct AgentNode::Impl {
     if (!opt.asynchronous) {
       // Wait for the neighbours' exports of this round, and for the weights asked for.
       const auto deadline = Clock::now() + std::chrono::microseconds(static_cast<int64_t>(cfg.agent.export_deadline_ms * 1000));
+      pump();
+      {
+        std::lock_guard<std::mutex> lk(inbox_mu);
+        await_ids.clear();
+        for (const auto& n : p.neighbours) {
+          auto it = latest.find(n.id);
+          if (it == latest.end() || it->second.episode != p.episode || it->second.round != p.round) await_ids.insert(n.id);
+        }
+        for (const auto& e : inbox) await_ids.erase(e.episode == p.episode && e.round == p.round ? e.agent_id : ~0u);
+        await_episode = p.episode;
+        await_round = p.round;
+        awaiting = !await_ids.empty();
+      }
       while (!stopping) {
         round_exports(p, missing);
         if (missing == 0 || Clock::now() >= deadline) break;
         signal.wait_until(deadline);
         pump();
+      }
+      {
+        std::lock_guard<std::mutex> lk(inbox_mu);
+        awaiting = false;
       }
       const auto wdeadline = Clock::now() + std::chrono::seconds(30);
       while (!stopping && core->policy().version() < p.min_policy_version && Clock::now() < wdeadline) {
@@ -273,7 +319,10 @@ struct AgentNode::Impl {
       run_round(p);
     }
     heartbeat(true);
-    log(shutdown ? "shutdown by the coordinator" : "stopped");
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + "; peak RSS " +
+        std::to_string(ru.ru_maxrss / 1024) + " MB");
     return 0;
   }
 };

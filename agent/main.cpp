@@ -2,6 +2,7 @@
 // command line or, with --id auto, from the coordinator) and the newest weights, and runs rounds.
 #include <CLI/CLI.hpp>
 
+#include <atomic>
 #include <cstdio>
 
 #include "agent/agent_node.hpp"
