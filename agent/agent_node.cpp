@@ -140,7 +140,7 @@ struct AgentNode::Impl {
     exports_in = std::make_unique<dds::Reader<Export>>(*participant, nullptr,
                                                         [this](Export&& e) { on_export(std::move(e)); });
     // Only this agent's perceptions: the coordinator writes each agent's in a partition of its own.
-    perception_in = std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000, "",
+    perception_in = std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000,
                                                               dds::perception_partition(id));
     export_out = std::make_unique<dds::Writer<Export>>(*participant);
     decision_out = std::make_unique<dds::Writer<Decision>>(*participant);

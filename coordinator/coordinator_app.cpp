@@ -178,7 +178,7 @@ struct CoordinatorApp::Impl {
                                  " s (coordinator.discovery_timeout_s): " + missing_agents());
       signal.wait_for(std::chrono::milliseconds(100));
     }
-    log("all " + std::to_string(n()) + " agents present after " + std::to_string(seconds_since(t0)) + " s");
+    if (!stopping) log("all " + std::to_string(n()) + " agents present after " + std::to_string(seconds_since(t0)) + " s");
   }
 
   void wait_for_learner() {

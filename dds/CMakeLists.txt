@@ -3,3 +3,4 @@ target_link_libraries(firl_dds PUBLIC firl_protocol firl_config firl_msgs fastrt
 target_compile_definitions(firl_dds PRIVATE
   FIRL_SOURCE_PROFILES="${CMAKE_SOURCE_DIR}/idl/profiles/firl_profiles.xml")
 install(FILES ${CMAKE_SOURCE_DIR}/idl/profiles/firl_profiles.xml DESTINATION share/firl)
+

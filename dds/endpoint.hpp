@@ -11,7 +11,6 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
-#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 
 #include <atomic>
@@ -109,11 +108,11 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   // Called from the DDS thread for each message, instead of queueing it, when given.
   using Callback = std::function<void(M&&)>;
 
-  // `filter` (optional) is a DDS content filter (SQL-like, e.g. "agent_id = 3"): the reader
-  // then only gets matching samples, filtered on the writer's side where Fast DDS can.
   // `partition` (optional): the reader gets a subscriber of its own in that DDS partition.
+  // (Partitions, not content filters, scope per-agent traffic: Fast DDS 2.9's SQL filters need
+  // TypeObjects, cost the writer a core at 25 agents, and TypeObjects crash fast-discovery-server.)
   Reader(Participant& p, Signal* signal = nullptr, Callback callback = nullptr, size_t max_queue = 100000,
-         const std::string& filter = "", const std::string& partition = "")
+         const std::string& partition = "")
       : participant_(p), signal_(signal), callback_(std::move(callback)), max_queue_(max_queue) {
     namespace fdds = eprosima::fastdds::dds;
     fdds::Topic* topic = p.topic(Traits::kName, new typename Traits::PubSub());
@@ -126,20 +125,11 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
         throw DdsError("cannot create DDS subscriber in partition " + partition + " for topic " + Traits::kName);
       subscriber_ = own_subscriber_;
     }
-    fdds::TopicDescription* description = topic;
-    if (!filter.empty()) {
-      static std::atomic<int> counter{0};
-      const std::string name = std::string(Traits::kName) + "/filtered" + std::to_string(counter++);
-      filtered_ = p.get()->create_contentfilteredtopic(name, topic, filter, {});
-      if (filtered_ == nullptr)
-        throw DdsError(std::string("cannot create content filter '") + filter + "' on topic " + Traits::kName);
-      description = filtered_;
-    }
     fdds::DataReaderQos qos;
     if (subscriber_->get_datareader_qos_from_profile(Traits::kName, qos) !=
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       throw DdsError(std::string("no data_reader profile '") + Traits::kName + "' in the DDS profiles");
-    reader_ = subscriber_->create_datareader(description, qos, this, fdds::StatusMask::all());
+    reader_ = subscriber_->create_datareader(topic, qos, this, fdds::StatusMask::all());
     if (reader_ == nullptr) throw DdsError(detail::qos_error("reader", Traits::kName));
   }
   ~Reader() override {
@@ -147,7 +137,6 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
       reader_->set_listener(nullptr);
       subscriber_->delete_datareader(reader_);
     }
-    if (filtered_ != nullptr) participant_.get()->delete_contentfilteredtopic(filtered_);
     if (own_subscriber_ != nullptr) participant_.get()->delete_subscriber(own_subscriber_);
   }
   Reader(const Reader&) = delete;
@@ -212,7 +201,6 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   eprosima::fastdds::dds::Subscriber* own_subscriber_ = nullptr;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
-  eprosima::fastdds::dds::ContentFilteredTopic* filtered_ = nullptr;
   std::mutex mu_;
   std::deque<M> queue_;
   EndpointCounters counters_;

@@ -8,7 +8,6 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
-#include <firl/firlTypeObject.h>
 
 #include <arpa/inet.h>
 #include <ifaddrs.h>
@@ -143,11 +142,6 @@ void set_discovery_server(fdds::DomainParticipantQos& qos, const std::string& se
 
 Participant::Participant(const config::DdsConfig& cfg, const std::string& name) {
   domain_ = effective_domain(cfg);
-  static const bool types_registered = [] {
-    ::registerfirlTypes();  // TypeObjects for content-filtered topics
-    return true;
-  }();
-  (void)types_registered;
   const std::string xml = profiles_path(cfg);
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   // Loading the same file twice is harmless; a parse error is reported by Fast DDS as an error.

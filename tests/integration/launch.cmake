@@ -1,2 +1,11 @@
 firl_integration_test(test_launch SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_launch.cpp LIBS firl_process TIMEOUT 400)
 add_dependencies(test_launch firl firl-agent firl-coordinator)
+
+# Multi-host: namespaces + bridge, all traffic over real UDP (needs root; skipped otherwise).
+if(TARGET firl-learner)
+  foreach(mode multicast discovery-server)
+    add_test(NAME netns_swarm_${mode}
+             COMMAND ${CMAKE_CURRENT_LIST_DIR}/netns_swarm.sh ${CMAKE_BINARY_DIR}/bin ${mode})
+    set_tests_properties(netns_swarm_${mode} PROPERTIES LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77)
+  endforeach()
+endif()
