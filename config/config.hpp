@@ -106,6 +106,7 @@ struct CoordinatorConfig {
   double decision_deadline_ms = 500.0;   // a missing decision after this holds position
   double discovery_timeout_s = 30.0;     // wait for the expected agents before round 1
   double learner_timeout_s = 30.0;       // deterministic training: wait for the learner's ack
+  uint32_t max_learner_lag = 64;         // free-running training: rounds the learner may fall behind
   bool inproc = false;                   // host the agents' code in-process
 };
 

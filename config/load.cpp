@@ -275,6 +275,7 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
   co.positive("decision_deadline_ms", cfg.coordinator.decision_deadline_ms);
   co.positive("discovery_timeout_s", cfg.coordinator.discovery_timeout_s);
   co.positive("learner_timeout_s", cfg.coordinator.learner_timeout_s);
+  co.integer("max_learner_lag", cfg.coordinator.max_learner_lag, 1, 100000);
   co.boolean("inproc", cfg.coordinator.inproc);
   co.finish();
 
@@ -464,6 +465,7 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "decision_deadline_ms" << YAML::Value << c.coordinator.decision_deadline_ms;
   e << YAML::Key << "discovery_timeout_s" << YAML::Value << c.coordinator.discovery_timeout_s;
   e << YAML::Key << "learner_timeout_s" << YAML::Value << c.coordinator.learner_timeout_s;
+  e << YAML::Key << "max_learner_lag" << YAML::Value << c.coordinator.max_learner_lag;
   e << YAML::Key << "inproc" << YAML::Value << c.coordinator.inproc;
   e << YAML::EndMap;
   e << YAML::Key << "record" << YAML::Value << YAML::BeginMap;

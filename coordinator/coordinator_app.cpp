@@ -251,6 +251,23 @@ struct CoordinatorApp::Impl {
     }
   }
 
+  // Free-running training: acting and training overlap, but the learner may not fall more than
+  // coordinator.max_learner_lag rounds behind (graph steps would be lost from the DDS queue).
+  void bound_learner_lag(uint32_t episode, uint32_t round) {
+    const uint64_t rounds = cfg.episode.rounds;
+    const uint64_t sent = uint64_t(episode) * rounds + round;
+    const auto t0 = Clock::now();
+    while (!stopping) {
+      poll_status();
+      const uint64_t acked = learner_seen && learner.text == "ack" ? uint64_t(learner.episode) * rounds + learner.round : 0;
+      if (acked + cfg.coordinator.max_learner_lag >= sent) return;
+      if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
+        throw std::runtime_error("the learner fell behind by more than " + std::to_string(cfg.coordinator.max_learner_lag) +
+                                 " rounds and did not catch up within " + std::to_string(cfg.coordinator.learner_timeout_s) + " s");
+      signal.wait_for(std::chrono::milliseconds(20));
+    }
+  }
+
   // Deterministic training: wait until the learner has trained on (episode, round).
   void wait_learner_ack(uint32_t episode, uint32_t round) {
     const auto t0 = Clock::now();
@@ -379,6 +396,8 @@ struct CoordinatorApp::Impl {
         if (deterministic) {
           wait_learner_ack(ep, r);
           min_version = learner.policy_version;
+        } else if (opt.train && opt.expect_learner && learned()) {
+          bound_learner_lag(ep, r);
         } else {
           poll_status();
         }

@@ -3,6 +3,7 @@
 // writes steps.csv and episodes.csv into --out.
 #include <CLI/CLI.hpp>
 
+#include <atomic>
 #include <cstdio>
 
 #include "config/config.hpp"
