@@ -268,7 +268,8 @@ int cmd_eval(const std::vector<std::string>& policies, const std::vector<std::st
   std::vector<launch::EvalRun> done;
   fs::create_directories(out);
   const auto t0 = std::chrono::steady_clock::now();
-  for (const auto& p : ps) {
+  for (size_t pi = 0; pi < ps.size(); ++pi) {
+    const PolicyArg& p = ps[pi];
     for (const auto& sc : scenarios) {
       config::Config cfg = load_config(config_path);
       const std::string sc_file = resolve_scenario(sc);
@@ -279,7 +280,8 @@ int cmd_eval(const std::vector<std::string>& policies, const std::vector<std::st
       if (seed >= 0) cfg.seed = static_cast<uint64_t>(seed);
       cfg.agent.policy = p.file.empty() ? config::PolicyKind::kFieldFollowing : config::PolicyKind::kLearned;
       cfg.agent.epsilon = 0.0;
-      const std::string dir = out + "/runs/" + p.label + "/" + sc_name;
+      // One folder per policy given (several seeds of one method share a label and pool in the report).
+      const std::string dir = out + "/runs/" + std::to_string(pi) + "-" + p.label + "/" + sc_name;
       fs::create_directories(dir);
       for (const char* f : {"/episodes.csv", "/steps.csv"}) fs::remove(dir + f);
       write_text(dir + "/config.yaml", config::to_yaml(cfg));

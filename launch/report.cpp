@@ -143,15 +143,27 @@ void write_eval_report(const std::string& out_dir, const std::vector<EvalRun>& r
     };
     std::vector<Series> all;
     size_t rounds = 0;
-    for (const auto& r : runs) {
-      if (r.scenario != sc) continue;
-      Table t = read_csv(r.dir + "/steps.csv");
-      const size_t ce = t.col("episode"), cr = t.col("round"), cc = t.col("coverage"), ci = t.col("inside");
+    for (const auto& label : labels) {
+      // Every run folder of this (method, scenario) — several seeds pool into one.
+      std::vector<Table> tables;
+      nlohmann::json dirs = nlohmann::json::array();
+      for (const auto& r : runs)
+        if (r.scenario == sc && r.label == label) {
+          tables.push_back(read_csv(r.dir + "/steps.csv"));
+          dirs.push_back(r.dir);
+        }
+      if (tables.empty()) continue;
+      const Table& t = tables.front();
+      const size_t ce = t.col("episode"), cc = t.col("coverage"), ci = t.col("inside");
       std::vector<size_t> zc;
       for (int z = 0; t.has("zone" + std::to_string(z) + "_coverage"); ++z) zc.push_back(t.col("zone" + std::to_string(z) + "_coverage"));
-      // Rows grouped by episode.
+      for (const auto& other : tables)
+        if (other.header != t.header) throw std::runtime_error(other.path + ": columns differ from " + t.path);
+      // Rows grouped by run: (folder, episode).
       std::map<long, std::vector<const std::vector<double>*>> eps;
-      for (const auto& row : t.rows) eps[static_cast<long>(row[ce])].push_back(&row);
+      for (size_t f = 0; f < tables.size(); ++f)
+        for (const auto& row : tables[f].rows) eps[static_cast<long>(f) * 100000000L + static_cast<long>(row[ce])].push_back(&row);
+      const EvalRun r{label, sc, dirs.size() == 1 ? dirs[0].get<std::string>() : std::string()};
       size_t n_rounds = 0;
       for (const auto& [e, rows] : eps) n_rounds = std::max(n_rounds, rows.size());
       rounds = std::max(rounds, n_rounds);
@@ -199,7 +211,7 @@ void write_eval_report(const std::string& out_dir, const std::vector<EvalRun>& r
                           {"coverage_mean", js(mean_std(cm))},
                           {"inside_final", js(mean_std(inf))},
                           {"inside_mean", js(mean_std(inm))},
-                          {"dir", r.dir}};
+                          {"dirs", dirs}};
       std::string zone_text = "–";
       if (!zc.empty()) {
         e["zones"] = nlohmann::json::array();
