@@ -11,7 +11,7 @@ PKGS=(
   googletest libgtest-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
   libzstd-dev liblz4-dev
-  gnuplot-nox procps iproute2
+  gnuplot-nox procps iproute2 python3
 )
 # Optional extras for the peers benchmark (Python PyTorch peers).
 if [[ "${FIRL_WITH_PY_PEERS:-0}" == "1" ]]; then PKGS+=(python3-torch); fi
