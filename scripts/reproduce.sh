@@ -14,8 +14,10 @@ SEEDS="${FIRL_SEEDS:-1 2 3}"
 METHODS="${FIRL_METHODS:-firl gnn mlp}"
 EPISODES="${FIRL_EPISODES:-100}"
 EVAL_RUNS="${FIRL_EVAL_RUNS:-64}"
-./scripts/install_deps.sh
-./scripts/build.sh
+if [[ "${FIRL_SKIP_BUILD:-0}" != 1 ]]; then
+  ./scripts/install_deps.sh
+  ./scripts/build.sh
+fi
 BIN="${FIRL_BUILD_DIR:-build}/bin"
 mkdir -p "$RUNS" results
 t0=$(date +%s)
