@@ -68,7 +68,7 @@ struct CoordinatorApp::Impl {
   Control current_start;
   bool episode_started = false;
 
-  CsvWriter steps_csv, episodes_csv;
+  CsvWriter steps_csv, episodes_csv, trace_csv;
 
   explicit Impl(Options o) : opt(std::move(o)), cfg(opt.config), model(cfg.world) {}
 
@@ -93,7 +93,9 @@ struct CoordinatorApp::Impl {
       link = std::move(l);
       if (learned() && opt.policy_file.empty()) weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
     } else {
-      link = std::make_unique<DdsSwarmLink>(*participant, *control, n(), cfg.coordinator.decision_deadline_ms);
+      auto l = std::make_unique<DdsSwarmLink>(*participant, *control, n(), cfg.coordinator.decision_deadline_ms);
+      if (opt.trace) l->listen_exports(*participant);
+      link = std::move(l);
     }
     if (!opt.out_dir.empty()) {
       std::filesystem::create_directories(opt.out_dir);
@@ -105,6 +107,9 @@ struct CoordinatorApp::Impl {
       for (size_t z = 0; z < (cfg.world.phenomena.size() >= 2 ? cfg.world.phenomena.size() : 0); ++z)
         eh += ",zone" + std::to_string(z) + "_coverage_final,zone" + std::to_string(z) + "_inside_final";
       episodes_csv.open(opt.out_dir + "/episodes.csv", eh);
+      if (opt.trace)
+        trace_csv.open(opt.out_dir + "/trace.csv",
+                       "episode,round,id,x,y,zeta,source,distance,theta_x,theta_y,action,held,reward");
     }
   }
 
@@ -363,8 +368,24 @@ struct CoordinatorApp::Impl {
             features.insert(features.end(), 3, 0.0f);
           }
         }
+        std::vector<std::optional<Export>> exports;
+        if (trace_csv.is_open()) exports = link->exports(ep, r);
         // Step and measure
         world::StepResult res = world::step(model, state, actions, &held);
+        if (trace_csv.is_open()) {
+          auto& o = trace_csv.row();
+          o.precision(10);
+          for (uint32_t i = 0; i < n(); ++i) {
+            const Perception& p = perceptions[i];
+            o << ep << ',' << r << ',' << i << ',' << p.position.x << ',' << p.position.y << ',' << p.zeta << ',';
+            if (i < exports.size() && exports[i])
+              o << exports[i]->source << ',' << exports[i]->distance << ',' << exports[i]->theta.x << ','
+                << exports[i]->theta.y;
+            else
+              o << ",,,";
+            o << ',' << actions[i] << ',' << held[i] << ',' << (i < res.rewards.size() ? res.rewards[i] : 0.0) << '\n';
+          }
+        }
         held_ep += res.held;
         if (res.non_finite) {
           log("episode " + std::to_string(ep) + " round " + std::to_string(r) +

@@ -21,6 +21,7 @@ struct Options {
   std::string out_dir;              // metrics CSVs go here (nothing written when empty)
   uint32_t first_episode = 0;       // episode index of the first episode (seeds differ per index)
   bool quiet = false;               // no per-episode progress lines
+  bool trace = false;               // write trace.csv: every agent's position, field and action per round
 };
 
 class CoordinatorApp {

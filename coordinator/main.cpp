@@ -33,6 +33,8 @@ int main(int argc, char** argv) {
   cli.add_option("--seed", seed, "override the config's seed")->check(CLI::NonNegativeNumber);
   cli.add_option("--domain", domain, "DDS domain id (FIRL_DOMAIN overrides)")->check(CLI::Range(0, 232));
   cli.add_flag("--quiet", quiet, "no per-episode lines");
+  bool trace = false;
+  cli.add_flag("--trace", trace, "write OUT/trace.csv: every agent's position, field, action and reward per round");
   CLI11_PARSE(cli, argc, argv);
 
   firl::coordinator::CoordinatorApp* app_ptr = nullptr;
@@ -60,6 +62,7 @@ int main(int argc, char** argv) {
     opt.out_dir = out;
     opt.first_episode = static_cast<uint32_t>(first_episode);
     opt.quiet = quiet;
+    opt.trace = trace;
     if (!opt.train && opt.config.agent.policy == firl::config::PolicyKind::kLearned && policy_file.empty())
       throw std::runtime_error("--mode eval with agent.policy learned needs --policy FILE "
                                "(or --agent-policy field-following)");

@@ -1,6 +1,7 @@
 #include "coordinator/swarm_link.hpp"
 
 #include <chrono>
+#include <thread>
 
 #include "agent/field_following.hpp"
 #include "agent/learned_policy.hpp"
@@ -57,6 +58,33 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
       if (d.agent_id < num_agents_ && d.round == round && d.episode == episode && !out[d.agent_id])
         out[d.agent_id] = std::move(d);
   }
+  return out;
+}
+
+std::vector<std::optional<Export>> DdsSwarmLink::exports(uint32_t episode, uint32_t round) {
+  std::vector<std::optional<Export>> out(num_agents_);
+  if (!exports_in_) return out;
+  // Exports precede decisions, so they are here by now; allow stragglers a moment.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
+  while (true) {
+    std::vector<Export> in;
+    exports_in_->take(in);
+    for (auto& e : in)
+      if (e.agent_id < num_agents_) latest_exports_[e.agent_id] = std::move(e);
+    uint32_t have = 0;
+    for (const auto& [id, e] : latest_exports_)
+      if (e.episode == episode && e.round == round) ++have;
+    if (have >= num_agents_ || std::chrono::steady_clock::now() > deadline) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  for (const auto& [id, e] : latest_exports_)
+    if (e.episode == episode && e.round == round) out[id] = e;
+  return out;
+}
+
+std::vector<std::optional<Export>> InProcessSwarmLink::exports(uint32_t, uint32_t) {
+  std::vector<std::optional<Export>> out;
+  for (const auto& e : swarm_.exports()) out.emplace_back(e);
   return out;
 }
 

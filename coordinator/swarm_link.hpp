@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -25,8 +26,10 @@ class SwarmLink {
   // Runs one round: delivers the perceptions (index = agent id) and returns each agent's decision
   // for this round, or nothing where it did not arrive before the deadline.
   virtual std::vector<std::optional<Decision>> round(const std::vector<Perception>& perceptions) = 0;
-  // The newest policy version every agent can use (in-process: the hosted network's).
   virtual std::string describe() const = 0;
+  // This round's exports, index = agent id, where known (trace output). Processes: what the
+  // coordinator heard on the export topic; in-process: every agent's.
+  virtual std::vector<std::optional<Export>> exports(uint32_t episode, uint32_t round) = 0;
 };
 
 // Real agent processes: perceptions and control out, decisions in.
@@ -38,6 +41,9 @@ class DdsSwarmLink : public SwarmLink {
   std::string describe() const override { return "processes"; }
   // Decisions that came late (a past round) or from unknown ids, ignored.
   uint64_t stale() const { return stale_; }
+  // Starts listening to exports (only for traces: it costs a delivery per agent and round).
+  void listen_exports(dds::Participant& p) { exports_in_ = std::make_unique<dds::Reader<Export>>(p); }
+  std::vector<std::optional<Export>> exports(uint32_t episode, uint32_t round) override;
 
  private:
   dds::Writer<Control>& control_;
@@ -47,6 +53,8 @@ class DdsSwarmLink : public SwarmLink {
   uint32_t num_agents_;
   double deadline_ms_;
   uint64_t stale_ = 0;
+  std::unique_ptr<dds::Reader<Export>> exports_in_;
+  std::map<uint32_t, Export> latest_exports_;
 };
 
 // The agents' code in this process, over the in-memory exchange.
@@ -56,6 +64,7 @@ class InProcessSwarmLink : public SwarmLink {
   void start_episode(const Control& c) override;
   std::vector<std::optional<Decision>> round(const std::vector<Perception>& perceptions) override;
   std::string describe() const override { return "inproc"; }
+  std::vector<std::optional<Export>> exports(uint32_t episode, uint32_t round) override;
   // Gives every agent this network (learned policies only).
   void set_network(const std::shared_ptr<const policy::EigenQNet>& net) { swarm_.set_network(net); }
 

@@ -9,3 +9,7 @@ if(TARGET firl-learner)
     set_tests_properties(netns_swarm_${mode} PROPERTIES LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77)
   endforeach()
 endif()
+
+firl_integration_test(test_trace_equivalence SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_trace_equivalence.cpp
+                      LIBS firl_process TIMEOUT 300)
+add_dependencies(test_trace_equivalence firl-agent firl-coordinator)

@@ -1,0 +1,59 @@
+// The decentralised runtime and the in-process one are the same computation: 25 firl-agent
+// processes over DDS and the same agents' code inside the coordinator give identical
+// trajectories, step by step — positions, sensing, the field (source, d, θ), actions, rewards —
+// for the same seed and a fixed policy, over 25 rounds.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <memory>
+#include <vector>
+
+#include "harness.hpp"
+
+using namespace firl;
+using namespace firl::testing;
+
+namespace {
+std::vector<std::string> lines(const std::string& path) {
+  std::vector<std::string> out;
+  std::ifstream in(path);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+}  // namespace
+
+TEST(TraceEquivalence, ProcessesAndInProcessGiveIdenticalTrajectories) {
+  const std::string dir = run_dir("trace_equivalence");
+  const std::string cfg = dir + "/swarm.yaml";
+  std::ofstream(cfg) << "seed: 7\nepisode: {rounds: 25, episodes: 1}\nagent: {policy: field-following, export_deadline_ms: 2000}\n"
+                        "coordinator: {discovery_timeout_s: 60, decision_deadline_ms: 5000}\n";
+  const std::map<std::string, std::string> env = {{"FIRL_DOMAIN", "123"}};
+  {
+    std::vector<std::unique_ptr<launch::Child>> agents;
+    for (int i = 0; i < 25; ++i)
+      agents.push_back(std::make_unique<launch::Child>(
+          std::vector<std::string>{bin("firl-agent"), "--config", cfg, "--id", std::to_string(i)}, env,
+          dir + "/agent_" + std::to_string(i) + ".log"));
+    launch::Child coord({bin("firl-coordinator"), "--config", cfg, "--mode", "eval", "--trace", "--out", dir + "/processes"},
+                        env, dir + "/coordinator.log");
+    ASSERT_TRUE(coord.wait(std::chrono::seconds(180))) << slurp(dir + "/coordinator.log");
+    ASSERT_EQ(coord.status(), 0) << slurp(dir + "/coordinator.log");
+  }  // agents stopped here (they also exit on the coordinator's shutdown)
+  launch::Child inproc({bin("firl-coordinator"), "--config", cfg, "--mode", "eval", "--inproc", "--trace", "--out",
+                        dir + "/inproc"},
+                       env, dir + "/inproc.log");
+  ASSERT_TRUE(inproc.wait(std::chrono::seconds(60)));
+  ASSERT_EQ(inproc.status(), 0) << slurp(dir + "/inproc.log");
+
+  const auto a = lines(dir + "/processes/trace.csv"), b = lines(dir + "/inproc/trace.csv");
+  ASSERT_EQ(a.size(), 1u + 25u * 25u);  // header + 25 agents x 25 rounds
+  ASSERT_EQ(a.size(), b.size());
+  size_t with_field = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i], b[i]) << "first difference at trace.csv line " << i + 1;
+    if (i > 0 && a[i].find(",,,") == std::string::npos) ++with_field;
+  }
+  EXPECT_EQ(with_field, 625u);  // every agent's export was heard in every round
+  // Held decisions would make the runs agree trivially: none were missing.
+  EXPECT_EQ(slurp(dir + "/processes/steps.csv").find(",1,0\n"), std::string::npos);
+}
