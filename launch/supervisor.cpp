@@ -82,6 +82,11 @@ int Supervisor::run(const std::function<void()>& tick) {
   bool failed = false;
   while (true) {
     if (tick) tick();
+    if (failed) {
+      say("stopping every process");
+      rc = 1;
+      break;
+    }
     if (stop_) {
       say("stopping every process");
       rc = 130;
@@ -104,7 +109,6 @@ int Supervisor::run(const std::function<void()>& tick) {
         if (s.restarts >= plan_.max_restarts) {
           say("agent " + std::to_string(i) + " crashed " + std::to_string(s.restarts + 1) + " times: giving up");
           failed = true;
-          stop_ = true;
           break;
         }
         const double backoff = std::min(8.0, 0.5 * (1u << std::min(s.restarts, 4u)));
@@ -125,7 +129,6 @@ int Supervisor::run(const std::function<void()>& tick) {
       if (learner_restarts >= plan_.max_restarts) {
         say("the learner crashed too often: giving up");
         failed = true;
-        stop_ = true;
       } else {
         say("the learner exited (status " + std::to_string(learner->status()) + "); restarting from its checkpoint");
         learner = std::make_unique<Child>(learner_argv(true), learner_env, log_dir_ + "/learner.log", "learner");
