@@ -319,6 +319,9 @@ struct AgentNode::Impl {
       run_round(p);
     }
     heartbeat(true);
+    // Let recorders and the coordinator get the last round's messages before the writers go.
+    export_out->wait_acked(1.0);
+    decision_out->wait_acked(1.0);
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
     log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + "; peak RSS " +

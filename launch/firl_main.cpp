@@ -168,6 +168,7 @@ int cmd_launch(const std::string& file, const std::string& out_override) {
   if (!plan.train && cfg.agent.policy == config::PolicyKind::kLearned && plan.policy.empty())
     throw std::runtime_error(file + ": launch.mode eval with agent.policy learned needs launch.policy (a safetensors file)");
   plan.coordinator_args = {"--quiet"};
+  if (cfg.record.enabled) plan.record_file = out + "/" + cfg.record.file;
   std::fprintf(stderr, "[firl] launching %s: coordinator%s, %u agents as %s, domain %s; logs in %s/logs\n",
                plan.train ? "training" : "evaluation", plan.train ? " + learner" : "", plan.num_agents,
                plan.agent_processes ? "processes" : "in-process code",

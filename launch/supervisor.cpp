@@ -49,7 +49,15 @@ int Supervisor::run(const std::function<void()>& tick) {
   std::map<std::string, std::string> learner_env = plan_.env;
   if (!learner_env.count("OPENBLAS_NUM_THREADS")) learner_env["OPENBLAS_NUM_THREADS"] = "2";  // fastest here (bench/)
 
-  // The learner first (it publishes the initial weights), then the agents, then the coordinator.
+  // A recorder first (if asked), so it hears the whole run; then the learner (it publishes the
+  // initial weights), the agents, and the coordinator.
+  std::unique_ptr<Child> recorder;
+  if (!plan_.record_file.empty()) {
+    recorder = std::make_unique<Child>(
+        std::vector<std::string>{plan_.bin_dir + "/firl", "record", "--config", cfg, "--out", plan_.record_file},
+        plan_.env, log_dir_ + "/record.log", "recorder");
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
   std::unique_ptr<Child> learner;
   uint32_t learner_restarts = 0;
   if (plan_.train) learner = std::make_unique<Child>(learner_argv(plan_.resume), learner_env, log_dir_ + "/learner.log", "learner");
@@ -155,6 +163,10 @@ int Supervisor::run(const std::function<void()>& tick) {
   }
   for (auto& s : agents)
     if (s.child) s.child->stop(std::chrono::seconds(5));
+  if (recorder) {
+    recorder->stop(std::chrono::seconds(10));  // SIGTERM: it closes the file with its summary
+    say("recording: " + plan_.record_file + " (see " + log_dir_ + "/record.log)");
+  }
   clean_shared_memory();
   if (rc == 0 && failed) rc = 1;
   return rc;

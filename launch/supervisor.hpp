@@ -25,6 +25,7 @@ struct SwarmPlan {
   std::string agent_policy;               // eval: override agent.policy (e.g. field-following)
   std::vector<std::string> coordinator_args;  // extra arguments (--episodes, --first-episode ...)
   bool resume = false;                    // the learner resumes from its checkpoint
+  std::string record_file;                // non-empty: `firl record --out` this file for the whole run
   std::map<std::string, std::string> env; // extra environment for every child
 };
 

@@ -1,0 +1,187 @@
+#include "recorder/dds_bridge.hpp"
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/rtps/common/SerializedPayload.h>
+
+#include "dds/topics.hpp"
+
+namespace firl::recorder {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+template <class M>
+TopicType entry(bool partitioned = false) {
+  using Traits = firl::dds::TopicTraits<M>;
+  TopicType t;
+  t.topic = Traits::kName;
+  t.make = [] { return static_cast<fdds::TopicDataType*>(new typename Traits::PubSub()); };
+  std::unique_ptr<fdds::TopicDataType> probe(t.make());
+  t.type_name = probe->getName();
+  t.partitioned = partitioned;
+  return t;
+}
+
+// A payload that borrows `data` for deserialization (released before the payload dies).
+struct BorrowedPayload {
+  eprosima::fastrtps::rtps::SerializedPayload_t p;
+  BorrowedPayload(const uint8_t* data, size_t size) {
+    p.data = const_cast<eprosima::fastrtps::rtps::octet*>(data);
+    p.length = static_cast<uint32_t>(size);
+    p.max_size = static_cast<uint32_t>(size);
+    p.encapsulation = size >= 2 && data[1] == 0 ? CDR_BE : CDR_LE;
+  }
+  ~BorrowedPayload() { p.data = nullptr; }
+};
+
+bool deserialize(fdds::TopicDataType& codec, const uint8_t* data, size_t size, void* sample) {
+  if (size < 4 || size > UINT32_MAX) return false;
+  BorrowedPayload bp(data, size);
+  try {
+    return codec.deserialize(&bp.p, sample);
+  } catch (const std::exception&) {
+    return false;  // e.g. a corrupt sequence length asking for too much memory
+  }
+}
+}  // namespace
+
+const std::vector<TopicType>& topic_types() {
+  static const std::vector<TopicType> table = {
+      entry<Perception>(true), entry<Export>(),  entry<Decision>(), entry<GraphStep>(),
+      entry<WeightsMsg>(),     entry<Control>(), entry<Status>(),
+  };
+  return table;
+}
+
+const TopicType* find_topic_type(const std::string& topic) {
+  for (const auto& t : topic_types())
+    if (t.topic == topic) return &t;
+  return nullptr;
+}
+
+// ---- RawReader ----
+
+RawReader::RawReader(firl::dds::Participant& p, const TopicType& type, const std::string& partition, Callback cb)
+    : participant_(p), codec_(type.make()), callback_(std::move(cb)) {
+  fdds::Topic* topic = p.topic(type.topic, type.make());
+  subscriber_ = p.subscriber();
+  if (!partition.empty()) {
+    fdds::SubscriberQos sq = fdds::SUBSCRIBER_QOS_DEFAULT;
+    sq.partition().push_back(partition.c_str());
+    own_subscriber_ = p.get()->create_subscriber(sq);
+    if (own_subscriber_ == nullptr)
+      throw firl::dds::DdsError("cannot create DDS subscriber in partition " + partition + " for topic " + type.topic);
+    subscriber_ = own_subscriber_;
+  }
+  fdds::DataReaderQos qos;
+  if (subscriber_->get_datareader_qos_from_profile(type.topic, qos) != ReturnCode_t::RETCODE_OK)
+    throw firl::dds::DdsError("no data_reader profile '" + type.topic + "' in the DDS profiles");
+  reader_ = subscriber_->create_datareader(topic, qos, this, fdds::StatusMask::all());
+  if (reader_ == nullptr) throw firl::dds::DdsError("cannot create DDS reader for topic " + type.topic);
+}
+
+RawReader::~RawReader() {
+  if (reader_ != nullptr) {
+    reader_->set_listener(nullptr);
+    subscriber_->delete_datareader(reader_);
+  }
+  if (own_subscriber_ != nullptr) participant_.get()->delete_subscriber(own_subscriber_);
+}
+
+void RawReader::on_data_available(fdds::DataReader* reader) {
+  void* sample = codec_->createData();
+  fdds::SampleInfo info;
+  while (reader->take_next_sample(sample, &info) == ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data) continue;
+    // Serialize again into CDR: a fresh payload (zero-filled, so padding bytes are zero).
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(codec_->getSerializedSizeProvider(sample)());
+    if (!codec_->serialize(sample, &payload)) {
+      ++rejected_;
+      continue;
+    }
+    ++received_;
+    const int64_t ts = info.source_timestamp.to_ns();
+    callback_(payload.data, payload.length, ts > 0 ? static_cast<uint64_t>(ts) : 0);
+  }
+  codec_->deleteData(sample);
+}
+
+void RawReader::on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& s) {
+  matched_.store(s.current_count);
+}
+
+void RawReader::on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& s) {
+  lost_ += static_cast<uint64_t>(s.total_count_change);
+}
+
+void RawReader::on_sample_rejected(fdds::DataReader*, const eprosima::fastrtps::SampleRejectedStatus& s) {
+  rejected_ += static_cast<uint64_t>(s.total_count_change);
+}
+
+// ---- RawWriter ----
+
+RawWriter::RawWriter(firl::dds::Participant& p, const TopicType& type, const std::string& partition)
+    : participant_(p), codec_(type.make()) {
+  sample_ = codec_->createData();
+  fdds::Topic* topic = p.topic(type.topic, type.make());
+  publisher_ = p.publisher();
+  if (!partition.empty()) {
+    fdds::PublisherQos pq = fdds::PUBLISHER_QOS_DEFAULT;
+    pq.partition().push_back(partition.c_str());
+    own_publisher_ = p.get()->create_publisher(pq);
+    if (own_publisher_ == nullptr)
+      throw firl::dds::DdsError("cannot create DDS publisher in partition " + partition + " for topic " + type.topic);
+    publisher_ = own_publisher_;
+  }
+  fdds::DataWriterQos qos;
+  if (publisher_->get_datawriter_qos_from_profile(type.topic, qos) != ReturnCode_t::RETCODE_OK)
+    throw firl::dds::DdsError("no data_writer profile '" + type.topic + "' in the DDS profiles");
+  writer_ = publisher_->create_datawriter(topic, qos, nullptr);
+  if (writer_ == nullptr) throw firl::dds::DdsError("cannot create DDS writer for topic " + type.topic);
+}
+
+RawWriter::~RawWriter() {
+  if (writer_ != nullptr) publisher_->delete_datawriter(writer_);
+  if (own_publisher_ != nullptr) participant_.get()->delete_publisher(own_publisher_);
+  codec_->deleteData(sample_);
+}
+
+bool RawWriter::write(const uint8_t* data, size_t size) {
+  if (!deserialize(*codec_, data, size, sample_)) return false;
+  return writer_->write(sample_);
+}
+
+int RawWriter::matched() const {
+  fdds::PublicationMatchedStatus s;
+  writer_->get_publication_matched_status(s);
+  return s.current_count;
+}
+
+bool RawWriter::wait_acked(double seconds) {
+  return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(seconds)) == ReturnCode_t::RETCODE_OK;
+}
+
+// ---- decode ----
+
+template <class M>
+bool decode(const uint8_t* data, size_t size, M& out) {
+  using Traits = firl::dds::TopicTraits<M>;
+  typename Traits::PubSub codec;
+  typename Traits::Wire wire;
+  if (!deserialize(codec, data, size, &wire)) return false;
+  firl::dds::from_wire(wire, out);
+  return true;
+}
+
+template bool decode<Perception>(const uint8_t*, size_t, Perception&);
+template bool decode<Export>(const uint8_t*, size_t, Export&);
+template bool decode<Decision>(const uint8_t*, size_t, Decision&);
+template bool decode<GraphStep>(const uint8_t*, size_t, GraphStep&);
+template bool decode<WeightsMsg>(const uint8_t*, size_t, WeightsMsg&);
+template bool decode<Control>(const uint8_t*, size_t, Control&);
+template bool decode<Status>(const uint8_t*, size_t, Status&);
+
+}  // namespace firl::recorder

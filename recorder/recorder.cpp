@@ -1,0 +1,174 @@
+#include "recorder/recorder.hpp"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <stdexcept>
+
+#include "dds/participant.hpp"
+#include "recorder/dds_bridge.hpp"
+
+namespace firl::recorder {
+
+namespace {
+uint64_t wall_ns() {
+  return static_cast<uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
+}  // namespace
+
+std::string full_topic_name(const std::string& name) {
+  const std::string full = name.rfind("firl/", 0) == 0 ? name : "firl/" + name;
+  if (find_topic_type(full) != nullptr) return full;
+  std::string known;
+  for (const auto& t : topic_types()) known += (known.empty() ? "" : ", ") + t.topic;
+  throw std::invalid_argument("unknown topic '" + name + "' (known: " + known + ")");
+}
+
+Recorder::Recorder(RecorderOptions options) : opt_(std::move(options)) {
+  if (opt_.out.empty()) throw std::invalid_argument("no output file");
+  if (opt_.topics.empty()) {
+    for (const auto& t : topic_types()) topics_.push_back(t.topic);
+  } else {
+    for (const auto& t : opt_.topics) {
+      const std::string full = full_topic_name(t);
+      if (std::find(topics_.begin(), topics_.end(), full) == topics_.end()) topics_.push_back(full);
+    }
+  }
+}
+
+Recorder::~Recorder() = default;
+
+void Recorder::stop() {
+  stopping_ = true;
+  cv_.notify_all();
+}
+
+int Recorder::run() {
+  using Clock = std::chrono::steady_clock;
+  McapWriter writer(opt_.out, opt_.writer);
+  firl::dds::Participant participant(opt_.config.dds, "firl-record");
+
+  // One schema per message type (the whole IDL, as omgidl wants the dependencies too), one
+  // channel per topic.
+  std::vector<const TopicType*> types;
+  std::vector<uint16_t> channel_of;
+  for (const auto& name : topics_) {
+    const TopicType* t = find_topic_type(name);
+    const uint16_t schema = writer.add_schema(t->type_name, "omgidl", firl_idl_text());
+    std::map<std::string, std::string> meta;
+    if (t->partitioned) meta["partition"] = "firl/agent/<id>";
+    types.push_back(t);
+    channel_of.push_back(writer.add_channel(schema, t->topic, "cdr", meta));
+  }
+
+  // Readers: their callbacks only queue (DDS threads); this thread writes.
+  std::vector<std::unique_ptr<RawReader>> readers;
+  for (size_t i = 0; i < types.size(); ++i) {
+    const uint16_t channel = channel_of[i];
+    auto queue_sample = [this, channel](const uint8_t* data, size_t size, uint64_t source_ns) {
+      Pending p{channel, wall_ns(), source_ns, std::string(reinterpret_cast<const char*>(data), size)};
+      std::lock_guard<std::mutex> lk(mu_);
+      queue_.push_back(std::move(p));  // no wake-up per sample: the writer thread drains every 50 ms
+    };
+    // Perceptions live in one partition per agent: a wildcard subscriber sees them all.
+    readers.push_back(std::make_unique<RawReader>(participant, *types[i], types[i]->partitioned ? "*" : "", queue_sample));
+  }
+  if (!opt_.quiet) {
+    std::fprintf(stderr, "firl record: recording %zu topics on domain %u into %s\n", types.size(),
+                 participant.domain(), opt_.out.c_str());
+    std::fflush(stderr);
+  }
+
+  const auto start = Clock::now();
+  const uint64_t start_wall = wall_ns();
+  auto last_progress = start;
+  std::vector<uint64_t> recorded(types.size(), 0);  // channel ids are 0..n-1 in `types` order
+  std::vector<Pending> batch;
+  auto drain = [&] {
+    {
+      std::lock_guard<std::mutex> lk(mu_);
+      batch.swap(queue_);
+    }
+    for (const auto& p : batch) {
+      writer.write(p.channel, p.log_time, p.publish_time, p.data.data(), p.data.size());
+      ++recorded[p.channel];
+    }
+    batch.clear();
+  };
+  // Matched remote writers per topic, printed when they change (tools and tests wait on them).
+  std::string matched_line;
+  auto report_matched = [&] {
+    std::string line = "firl record: matched writers:";
+    for (size_t i = 0; i < types.size(); ++i)
+      line += " " + types[i]->topic.substr(5) + "=" + std::to_string(readers[i]->matched());
+    if (line == matched_line) return;
+    matched_line = line;
+    if (!opt_.quiet) {
+      std::fprintf(stderr, "%s\n", line.c_str());
+      std::fflush(stderr);
+    }
+  };
+  // Until stopped or the duration is over: write what arrives, close chunks that got old.
+  while (!stopping_) {
+    report_matched();
+    {
+      std::unique_lock<std::mutex> lk(mu_);
+      cv_.wait_for(lk, std::chrono::milliseconds(50), [&] { return stopping_.load(); });
+    }
+    drain();
+    const auto now = Clock::now();
+    writer.poll(now);
+    if (opt_.duration_s > 0 && std::chrono::duration<double>(now - start).count() >= opt_.duration_s) break;
+    if (!opt_.quiet && now - last_progress >= std::chrono::seconds(5)) {
+      std::fprintf(stderr, "firl record: %llu messages, %llu bytes\n",
+                   static_cast<unsigned long long>(writer.stats().messages),
+                   static_cast<unsigned long long>(writer.stats().file_bytes));
+      std::fflush(stderr);
+      last_progress = now;
+    }
+  }
+
+  // Teardown: lost counts, readers first (no more callbacks), then the rest of the queue.
+  std::vector<uint64_t> lost(types.size(), 0);
+  for (size_t i = 0; i < types.size(); ++i) lost[i] = readers[i]->lost();
+  readers.clear();
+  drain();
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+
+  // The counts, into the file's metadata and onto the terminal.
+  std::map<std::string, std::string> meta;
+  meta["recorder"] = "firl record";
+  meta["domain"] = std::to_string(participant.domain());
+  meta["start_time_ns"] = std::to_string(start_wall);
+  meta["duration_s"] = std::to_string(seconds);
+  for (size_t i = 0; i < types.size(); ++i) {
+    counts_[types[i]->topic] = TopicCount{recorded[i], lost[i]};
+    meta["recorded/" + types[i]->topic] = std::to_string(recorded[i]);
+    meta["lost/" + types[i]->topic] = std::to_string(lost[i]);
+  }
+  writer.add_metadata("firl", meta);
+  writer.close();
+  stats_ = writer.stats();
+
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  const double cpu = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;
+  std::printf("firl record: %s: %llu messages in %llu chunks, %.1f s, %llu bytes (records %llu -> %llu compressed), "
+              "cpu %.2f s, max rss %ld KB\n",
+              opt_.out.c_str(), static_cast<unsigned long long>(stats_.messages),
+              static_cast<unsigned long long>(stats_.chunks), seconds,
+              static_cast<unsigned long long>(stats_.file_bytes),
+              static_cast<unsigned long long>(stats_.uncompressed_bytes),
+              static_cast<unsigned long long>(stats_.compressed_bytes), cpu, ru.ru_maxrss);
+  std::printf("%-18s %10s %10s\n", "topic", "recorded", "lost");
+  for (const auto& [topic, c] : counts_)
+    std::printf("%-18s %10llu %10llu\n", topic.c_str(), static_cast<unsigned long long>(c.recorded),
+                static_cast<unsigned long long>(c.lost));
+  std::fflush(stdout);
+  return 0;
+}
+
+}  // namespace firl::recorder
