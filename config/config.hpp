@@ -100,6 +100,8 @@ struct DdsConfig {
   std::vector<std::string> interfaces; // network profile: interface addresses to use
   std::string server = "127.0.0.1:11811";  // discovery-server profile: server address:port
   std::string profiles_file;           // XML profiles; empty: the installed/bundled one
+  uint32_t test_drop_percent = 0;      // > 0: Fast DDS's lossy test transport drops this % of data
+                                       // messages (only inside an isolated network namespace)
 };
 
 struct CoordinatorConfig {

@@ -269,6 +269,7 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
   dds.strings("interfaces", cfg.dds.interfaces);
   dds.string("server", cfg.dds.server);
   dds.string("profiles_file", cfg.dds.profiles_file);
+  dds.integer("test_drop_percent", cfg.dds.test_drop_percent, 0, 100);
   dds.finish();
 
   Section co(top.raw("coordinator"), file, "coordinator");
@@ -460,6 +461,7 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "interfaces" << YAML::Value << YAML::Flow << c.dds.interfaces;
   e << YAML::Key << "server" << YAML::Value << c.dds.server;
   e << YAML::Key << "profiles_file" << YAML::Value << c.dds.profiles_file;
+  e << YAML::Key << "test_drop_percent" << YAML::Value << c.dds.test_drop_percent;
   e << YAML::EndMap;
   e << YAML::Key << "coordinator" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "decision_deadline_ms" << YAML::Value << c.coordinator.decision_deadline_ms;

@@ -7,6 +7,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/test_UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
 #include <arpa/inet.h>
@@ -138,6 +139,26 @@ void set_discovery_server(fdds::DomainParticipantQos& qos, const std::string& se
   disc.m_DiscoveryServers.push_back(attr);
 }
 
+// The lossy test transport has no interface whitelist: allow it only where loopback is the sole
+// IPv4 interface (a network namespace a test made), so it can never send on a real network.
+void use_lossy_transport(fdds::DomainParticipantQos& qos, uint32_t percent) {
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) throw DdsError("dds.test_drop_percent: cannot list the network interfaces");
+  std::string external;
+  for (ifaddrs* i = list; i != nullptr; i = i->ifa_next)
+    if (i->ifa_addr && i->ifa_addr->sa_family == AF_INET && std::string(i->ifa_name) != "lo") external = i->ifa_name;
+  freeifaddrs(list);
+  if (!external.empty())
+    throw DdsError("dds.test_drop_percent: the lossy test transport may only run in an isolated network namespace, "
+                   "but interface '" + external + "' has an IPv4 address here");
+  auto t = std::make_shared<eprosima::fastdds::rtps::test_UDPv4TransportDescriptor>();
+  t->dropDataMessagesPercentage = static_cast<uint8_t>(percent);
+  t->dropDataFragMessagesPercentage = static_cast<uint8_t>(percent);
+  qos.transport().use_builtin_transports = false;
+  qos.transport().user_transports.clear();
+  qos.transport().user_transports.push_back(t);
+}
+
 }  // namespace
 
 Participant::Participant(const config::DdsConfig& cfg, const std::string& name) {
@@ -160,6 +181,7 @@ Participant::Participant(const config::DdsConfig& cfg, const std::string& name) 
     if (!cfg.interfaces.empty()) set_interfaces(qos, cfg.interfaces);
   }
   if (cfg.profile == config::Profile::kDiscoveryServer) set_discovery_server(qos, cfg.server);
+  if (cfg.test_drop_percent > 0) use_lossy_transport(qos, cfg.test_drop_percent);
   qos.name(name);
   participant_ = factory->create_participant(domain_, qos);
   if (participant_ == nullptr)

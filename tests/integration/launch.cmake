@@ -13,3 +13,7 @@ endif()
 firl_integration_test(test_trace_equivalence SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_trace_equivalence.cpp
                       LIBS firl_process TIMEOUT 300)
 add_dependencies(test_trace_equivalence firl-agent firl-coordinator)
+
+# Lossy network (Fast DDS test transport, in a namespace with loopback only; needs root).
+add_test(NAME netns_lossy COMMAND ${CMAKE_CURRENT_LIST_DIR}/netns_lossy.sh ${CMAKE_BINARY_DIR}/bin)
+set_tests_properties(netns_lossy PROPERTIES LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Lossy network: Fast DDS's test transport drops 10 % and 30 % of data messages (inside a network
+# namespace this test creates, with loopback only). A 9-agent evaluation episode must complete
+# and the field must still converge; prints the coverage cost against the lossless run.
+# Usage: netns_lossy.sh BIN_DIR. Exit 77 (skipped) without root or namespaces.
+set -uo pipefail
+BIN="$1"
+if [[ $(id -u) -ne 0 ]] || ! command -v ip >/dev/null; then echo "SKIP: needs root and iproute2"; exit 77; fi
+NS="firl-lossy-$$"
+WORK=$(mktemp -d /tmp/firl-lossy.XXXXXX)
+PIDS=()
+cleanup() {
+  for p in "${PIDS[@]}"; do kill -KILL "$p" 2>/dev/null; done
+  ip netns del "$NS" 2>/dev/null
+}
+trap cleanup EXIT
+ip netns add "$NS" 2>/dev/null || { echo "SKIP: cannot create a network namespace"; exit 77; }
+ip -n "$NS" link set lo up
+ROUNDS=60
+declare -A COV
+rc=0
+for drop in 0 10 30; do
+  cat > "$WORK/swarm_$drop.yaml" <<YAML
+world: {lattice_rows: 3, lattice_cols: 3, phenomena: [{center: [300, 300]}]}
+episode: {rounds: $ROUNDS, episodes: 1}
+agent: {policy: field-following, export_deadline_ms: 100}
+coordinator: {discovery_timeout_s: 60, decision_deadline_ms: 300}
+dds: {test_drop_percent: $drop}
+YAML
+  export FIRL_DOMAIN=$(( 60 + drop ))
+  PIDS=()
+  for id in $(seq 0 8); do
+    ip netns exec "$NS" "$BIN/firl-agent" --config "$WORK/swarm_$drop.yaml" --id "$id" > "$WORK/agent_${drop}_$id.log" 2>&1 &
+    PIDS+=($!)
+  done
+  ip netns exec "$NS" "$BIN/firl-coordinator" --config "$WORK/swarm_$drop.yaml" --mode eval --out "$WORK/run_$drop" \
+    > "$WORK/coordinator_$drop.log" 2>&1
+  crc=$?
+  for p in "${PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done
+  sleep 1
+  rows=$(grep -c '^0,' "$WORK/run_$drop/steps.csv" 2>/dev/null || echo 0)
+  cov=$(awk -F, 'NR == 2 {print $3}' "$WORK/run_$drop/episodes.csv" 2>/dev/null)
+  held=$(awk -F, 'NR == 2 {print $8}' "$WORK/run_$drop/episodes.csv" 2>/dev/null)
+  COV[$drop]=${cov:-0}
+  echo "drop=${drop}% coordinator_exit=$crc rounds=$rows final_coverage=${cov:-?} held_decisions=${held:-?}"
+  [[ $crc -eq 0 && $rows -eq $ROUNDS ]] || { echo "FAIL: the episode did not complete at ${drop}% loss"; tail -n 3 "$WORK/coordinator_$drop.log"; rc=1; }
+done
+for drop in 10 30; do
+  awk -v a="${COV[0]}" -v b="${COV[$drop]}" -v d="$drop" 'BEGIN {printf "coverage cost at %s%% loss: %.3f -> %.3f (%+.1f points)\n", d, a, b, 100 * (b - a)}'
+  # The field still converges: the swarm still reaches the phenomenon (at least half the lossless coverage).
+  awk -v a="${COV[0]}" -v b="${COV[$drop]}" 'BEGIN {exit !(b >= 0.5 * a && a > 0)}' || { echo "FAIL: the swarm did not converge at ${drop}% loss"; rc=1; }
+done
+[[ $rc -eq 0 ]] && echo PASS && rm -rf "$WORK"
+exit $rc
