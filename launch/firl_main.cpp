@@ -3,7 +3,8 @@
 //   train              train a policy (multi-process or in-process) into a run folder
 //   eval               evaluate policies (and the field-following baseline) on test scenarios
 //   plot RUN_DIR       redraw a run folder's plots
-//   record / replay / rederive   MCAP recordings of the swarm's topics (when built with recorder/)
+//   record / replay / rederive   MCAP recordings of the swarm's topics (recorder/)
+//   view / pictures    live browser view of a swarm; pictures and animation of an episode (viewer/)
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
@@ -21,9 +22,8 @@
 #include "launch/signals.hpp"
 #include "launch/supervisor.hpp"
 #include "policy/policy_weights.hpp"
-#ifdef FIRL_WITH_RECORDER
 #include "recorder/commands.hpp"
-#endif
+#include "viewer/commands.hpp"
 
 namespace fs = std::filesystem;
 using namespace firl;
@@ -138,6 +138,16 @@ class Progress {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
 
+// Pictures of chosen rounds of one episode and a GIF of it, from RUN/trace.csv (firl pictures).
+void draw_pictures(const std::string& run_dir, uint32_t episode, const std::string& rounds) {
+  std::vector<std::string> a = {"firl pictures", run_dir, "--episode", std::to_string(episode), "--rounds", rounds,
+                                "--gif", "--png"};
+  std::vector<char*> argv;
+  for (auto& x : a) argv.push_back(x.data());
+  if (viewer::pictures_main(static_cast<int>(argv.size()), argv.data()) != 0)
+    std::fprintf(stderr, "[firl] pictures of %s failed\n", run_dir.c_str());
+}
+
 int supervise(launch::SwarmPlan plan, Progress* progress) {
   launch::Supervisor sup(std::move(plan));
   g_supervisor = &sup;
@@ -181,7 +191,7 @@ int cmd_launch(const std::string& file, const std::string& out_override) {
 
 // ---- train ----
 int cmd_train(const std::string& config_path, const std::string& out, const std::string& method,
-              const std::string& mode, int64_t episodes, int64_t seed, bool resume) {
+              const std::string& mode, int64_t episodes, int64_t seed, bool resume, const std::string& pictures) {
   config::Config cfg = load_config(config_path);
   if (!method.empty()) cfg.method = config::parse_method(method);
   if (episodes > 0) cfg.episode.episodes = static_cast<uint32_t>(episodes);
@@ -211,6 +221,7 @@ int cmd_train(const std::string& config_path, const std::string& out, const std:
     plan.resume = resume;
     plan.coordinator_args = {"--quiet", "--first-episode", std::to_string(done), "--episodes",
                              std::to_string(cfg.episode.episodes - done)};
+    if (!pictures.empty()) plan.coordinator_args.push_back("--trace");
     std::fprintf(stderr, "[firl] training %s (%s), %u episodes x %u rounds, %u agents as %s, seed %llu -> %s\n",
                  config::to_string(cfg.method).c_str(), config::to_string(cfg.feature_set()).c_str(),
                  cfg.episode.episodes, cfg.episode.rounds, cfg.world.num_agents(),
@@ -227,6 +238,7 @@ int cmd_train(const std::string& config_path, const std::string& out, const std:
     std::fprintf(stderr, "[firl] trained in %.1f s\n", wall);
   }
   launch::plot_training(out);
+  if (!pictures.empty()) draw_pictures(out, cfg.episode.episodes - 1, pictures);
   std::printf("policy: %s/policy.safetensors\nmetrics: %s/train_episodes.csv\nplots: %s/plots/\n", out.c_str(),
               out.c_str(), out.c_str());
   return 0;
@@ -263,7 +275,7 @@ PolicyArg parse_policy_arg(const std::string& arg) {
 
 int cmd_eval(const std::vector<std::string>& policies, const std::vector<std::string>& scenarios, uint32_t runs,
              const std::string& out, const std::string& mode, const std::string& config_path, int64_t seed,
-             uint32_t first_episode) {
+             uint32_t first_episode, const std::string& pictures) {
   std::vector<PolicyArg> ps;
   for (const auto& a : policies) ps.push_back(parse_policy_arg(a));
   std::vector<launch::EvalRun> done;
@@ -295,6 +307,7 @@ int cmd_eval(const std::vector<std::string>& policies, const std::vector<std::st
       plan.num_agents = cfg.world.num_agents();
       plan.policy = p.file;
       plan.coordinator_args = {"--quiet", "--first-episode", std::to_string(first_episode)};
+      if (!pictures.empty()) plan.coordinator_args.push_back("--trace");
       Progress progress(dir + "/episodes.csv", runs, p.label + " " + sc_name);
       const int rc = supervise(plan, &progress);
       if (rc != 0) {
@@ -303,6 +316,7 @@ int cmd_eval(const std::vector<std::string>& policies, const std::vector<std::st
         return rc;
       }
       done.push_back({p.label, sc_name, dir});
+      if (!pictures.empty()) draw_pictures(dir, first_episode, pictures);
     }
   }
   launch::write_eval_report(out, done);
@@ -333,24 +347,24 @@ int cmd_plot(const std::string& dir) {
 }  // namespace
 
 int main(int argc, char** argv) {
-#ifdef FIRL_WITH_RECORDER
-  // MCAP tools parse their own arguments.
+  // MCAP tools and the viewer parse their own arguments.
   if (argc >= 2) {
     const std::string sub = argv[1];
-    if (sub == "record" || sub == "replay" || sub == "rederive") {
-      std::string name = "firl " + sub;
-      std::vector<char*> args = {name.data()};
-      for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
-      if (sub == "record") return recorder::record_main(static_cast<int>(args.size()), args.data());
-      if (sub == "replay") return recorder::replay_main(static_cast<int>(args.size()), args.data());
-      return recorder::rederive_main(static_cast<int>(args.size()), args.data());
-    }
+    std::string name = "firl " + sub;
+    std::vector<char*> args = {name.data()};
+    for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
+    const int n = static_cast<int>(args.size());
+    if (sub == "record") return recorder::record_main(n, args.data());
+    if (sub == "replay") return recorder::replay_main(n, args.data());
+    if (sub == "rederive") return recorder::rederive_main(n, args.data());
+    if (sub == "view") return viewer::view_main(n, args.data());
+    if (sub == "pictures") return viewer::pictures_main(n, args.data());
   }
-#endif
   if (argc >= 2 && argv[1][0] != '-') {
-    static const std::set<std::string> known = {"launch", "train", "eval", "plot", "record", "replay", "rederive"};
+    static const std::set<std::string> known = {"launch", "train",  "eval",     "plot", "record",
+                                                "replay", "rederive", "view", "pictures"};
     if (!known.count(argv[1])) {
-      std::fprintf(stderr, "firl: unknown command '%s' (expected launch, train, eval, plot, record, replay or rederive; "
+      std::fprintf(stderr, "firl: unknown command '%s' (expected launch, train, eval, plot, record, replay, rederive, view or pictures; "
                    "see firl --help)\n", argv[1]);
       return 2;
     }
@@ -379,6 +393,8 @@ int main(int argc, char** argv) {
   train->add_option("--episodes", t_episodes, "training episodes")->check(CLI::PositiveNumber);
   train->add_option("--seed", t_seed, "seed (placement, phenomena, exploration, network init)")->check(CLI::NonNegativeNumber);
   train->add_flag("--resume", t_resume, "continue the run folder's training from its checkpoint");
+  std::string t_pictures;
+  train->add_option("--pictures", t_pictures, "rounds to draw of the last episode, e.g. 0,50,199 (plus a GIF)");
 
   auto* eval = cli.add_subcommand("eval", "evaluate policies on test scenarios; writes a report");
   std::vector<std::string> e_policies, e_scenarios;
@@ -397,6 +413,9 @@ int main(int argc, char** argv) {
   eval->add_option("--first-episode", e_first, "episode index of the first run (keeps test placements apart from training)")
       ->capture_default_str();
 
+  std::string e_pictures;
+  eval->add_option("--pictures", e_pictures, "rounds to draw of each scenario's first run, e.g. 0,50,199 (plus a GIF)");
+
   auto* plot_cmd = cli.add_subcommand("plot", "redraw the plots of a run folder");
   std::string p_dir;
   plot_cmd->add_option("run_dir", p_dir, "train or eval run folder")->required()->check(CLI::ExistingDirectory);
@@ -409,8 +428,8 @@ int main(int argc, char** argv) {
   });
   try {
     if (*launch_cmd) return cmd_launch(launch_file, launch_out);
-    if (*train) return cmd_train(t_config, t_out, t_method, t_mode, t_episodes, t_seed, t_resume);
-    if (*eval) return cmd_eval(e_policies, e_scenarios, e_runs, e_out, e_mode, e_config, e_seed, e_first);
+    if (*train) return cmd_train(t_config, t_out, t_method, t_mode, t_episodes, t_seed, t_resume, t_pictures);
+    if (*eval) return cmd_eval(e_policies, e_scenarios, e_runs, e_out, e_mode, e_config, e_seed, e_first, e_pictures);
     if (*plot_cmd) return cmd_plot(p_dir);
   } catch (const config::ConfigError& e) {
     std::fprintf(stderr, "firl: %s\n", e.what());

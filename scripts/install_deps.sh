@@ -11,10 +11,16 @@ PKGS=(
   googletest libgtest-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
   libzstd-dev liblz4-dev
-  gnuplot-nox procps iproute2 python3
+  gnuplot-nox librsvg2-bin procps iproute2 python3
+  libcpp-httplib-dev
+  chromium
 )
 # Optional extras for the peers benchmark (Python PyTorch peers).
 if [[ "${FIRL_WITH_PY_PEERS:-0}" == "1" ]]; then PKGS+=(python3-torch); fi
+
+# Node.js (with npm) runs the independent MCAP reader and the browser test; install Debian's only
+# when no node is on the machine (the machine image may carry its own Node.js with npm).
+if ! command -v node >/dev/null 2>&1; then PKGS+=(nodejs npm); fi
 
 missing=()
 for p in "${PKGS[@]}"; do
