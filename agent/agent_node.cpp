@@ -3,7 +3,9 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <mutex>
@@ -12,6 +14,7 @@
 
 #include "agent/agent_core.hpp"
 #include "agent/field_following.hpp"
+#include "agent/firl_program.hpp"
 #include "agent/learned_policy.hpp"
 #include "dds/endpoint.hpp"
 #include "policy/policy_weights.hpp"
@@ -67,12 +70,19 @@ struct AgentNode::Impl {
   uint32_t await_episode = 0, await_round = 0;
   std::set<uint32_t> await_ids;  // neighbours whose export of (await_episode, await_round) is missing
 
+  // Cheap checks on the listener thread, so that a malformed export never stands in for the real
+  // one it claims to be (the core validates fully on the main thread).
+  bool plausible(const Export& e) const {
+    return e.agent_id != id && e.agent_id < cfg.world.num_agents() && e.features.size() == kFeatureDim &&
+           std::all_of(e.features.begin(), e.features.end(), [](float x) { return std::isfinite(x); });
+  }
+
   void on_export(Export&& e) {
     bool wake = false;
     {
       std::lock_guard<std::mutex> lk(inbox_mu);
-      if (awaiting && e.episode == await_episode && e.round == await_round && await_ids.erase(e.agent_id) &&
-          await_ids.empty())
+      if (awaiting && plausible(e) && e.episode == await_episode && e.round == await_round &&
+          await_ids.erase(e.agent_id) && await_ids.empty())
         wake = true;
       if (!awaiting) wake = true;
       inbox.push_back(std::move(e));
@@ -183,16 +193,17 @@ struct AgentNode::Impl {
     }
     std::vector<WeightsMsg> ws;
     weights_in->take(ws);
-    if (!ws.empty()) {
-      const WeightsMsg& m = ws.back();  // keep-last 1: the newest
-      if (m.version != core->policy().version()) {
-        try {
-          install(policy::from_message(m), "the weights topic");
-          heartbeat(true);
-        } catch (const std::exception& e) {
-          ++weights_rejected;
-          log(std::string("rejected weights version ") + std::to_string(m.version) + ": " + e.what());
-        }
+    // Newest first; a bad message is rejected (and counted) and the next older one tried.
+    for (auto it = ws.rbegin(); it != ws.rend(); ++it) {
+      const WeightsMsg& m = *it;
+      if (m.version == core->policy().version()) break;
+      try {
+        install(policy::from_message(m), "the weights topic");
+        heartbeat(true);
+        break;
+      } catch (const std::exception& e) {
+        ++weights_rejected;
+        log(std::string("rejected weights version ") + std::to_string(m.version) + ": " + e.what());
       }
     }
     std::vector<Export> es;
@@ -202,7 +213,7 @@ struct AgentNode::Impl {
     }
     for (auto& e : es) {
       if (e.agent_id == id) continue;
-      core->accept_export(e, now_s());
+      if (!core->accept_export(e, now_s())) continue;  // rejected and counted: never reaches a decision
       auto it = latest.find(e.agent_id);
       if (it == latest.end() || e.episode > it->second.episode ||
           (e.episode == it->second.episode && e.round >= it->second.round))
@@ -322,6 +333,7 @@ struct AgentNode::Impl {
     // Let recorders and the coordinator get the last round's messages before the writers go.
     export_out->wait_acked(1.0);
     decision_out->wait_acked(1.0);
+    status_out->wait_acked(1.0);
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
     log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + "; peak RSS " +

@@ -14,6 +14,7 @@ PKGS=(
   gnuplot-nox librsvg2-bin procps iproute2 python3
   libcpp-httplib-dev
   chromium
+  podman runc debootstrap podman-compose
 )
 # Optional extras for the peers benchmark (Python PyTorch peers).
 if [[ "${FIRL_WITH_PY_PEERS:-0}" == "1" ]]; then PKGS+=(python3-torch); fi

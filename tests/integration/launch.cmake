@@ -17,3 +17,10 @@ add_dependencies(test_trace_equivalence firl-agent firl-coordinator)
 # Lossy network (Fast DDS test transport, in a namespace with loopback only; needs root).
 add_test(NAME netns_lossy COMMAND ${CMAKE_CURRENT_LIST_DIR}/netns_lossy.sh ${CMAKE_BINARY_DIR}/bin)
 set_tests_properties(netns_lossy PROPERTIES LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# The same topology in real containers (podman; images from debootstrap, cached by hash).
+if(TARGET firl-learner)
+  add_test(NAME container_swarm COMMAND ${CMAKE_CURRENT_LIST_DIR}/container_swarm.sh ${CMAKE_BINARY_DIR}/bin)
+  set_tests_properties(container_swarm PROPERTIES LABELS "container;system" TIMEOUT 1500
+                       SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+endif()

@@ -1,0 +1,322 @@
+// Test tool: a rogue or helper participant on a test's domain (FIRL_DOMAIN), for the
+// multi-process tests of firl-agent and the swarm.
+//
+//   dds_inject attack N [TIMEOUT_S]
+//       Waits until the N agents (ids 0..N-1) report Status, then publishes malformed weights:
+//       version 1000 with a wrong checksum, then version 1001 with a wrong tensor shape (valid
+//       checksum), each once every agent counted the previous one. Prints "weights injected".
+//       Then, for every real export it hears (agent j, episode e, round r), publishes bad copies:
+//       NaN features, 5 features instead of 3, sender id 999; and once per round a replay of
+//       every agent's export of round r-2 (an old round; to agent j itself its own id: "sender =
+//       self"). After the coordinator's shutdown it listens 2 s more for the agents' last
+//       heartbeats and prints per agent "agent I rejected R version V" (R the maximum reported),
+//       the set of policy versions seen in decisions, and what it injected. Exits 0, or 1 on
+//       timeout.
+//   dds_inject weights VERSION N [TIMEOUT_S]
+//       Publishes valid random weights of VERSION (reliable, transient-local) and prints
+//       "published t_ns=T". Prints for each agent "first_status id=I version=V t_ns=T" and
+//       "version_status id=I version=VERSION t_ns=T" (steady clock, comparable across
+//       processes on this host). Exits 0 once N agents reported VERSION, 1 on timeout.
+//   dds_inject wait-round R [TIMEOUT_S]
+//       Exits 0 as soon as it hears a decision of round >= R (prints "round R seen"), 1 on timeout.
+//   dds_inject wait-learner E R [TIMEOUT_S]
+//       Exits 0 as soon as the learner's Status says it trained on (episode E, round >= R) or any
+//       later episode (prints "learner at episode E round R"), 1 on timeout.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <map>
+#include <random>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dds/endpoint.hpp"
+#include "policy/policy_weights.hpp"
+
+using namespace firl;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+long long now_ns() {
+  return static_cast<long long>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count());
+}
+
+void say(const std::string& s) {
+  std::printf("%s\n", s.c_str());
+  std::fflush(stdout);
+}
+
+// Valid random weights of the default FIRL network (gnn/firl, 3 -> 256 -> 256 -> 54).
+policy::Weights random_weights(uint32_t version, uint32_t seed) {
+  policy::Weights w;
+  w.version = version;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-0.2f, 0.2f);
+  for (const auto& [name, shape] : policy::expected_tensors(w.spec)) {
+    Tensor t;
+    t.name = name;
+    t.shape = shape;
+    size_t n = 1;
+    for (uint32_t d : shape) n *= d;
+    t.data.resize(n);
+    for (float& x : t.data) x = u(rng);
+    w.tensors.push_back(std::move(t));
+  }
+  return w;
+}
+
+config::DdsConfig dds_config() {
+  config::DdsConfig cfg;
+  cfg.profile = config::Profile::kLocal;  // shared memory + UDP on 127.0.0.1; domain from FIRL_DOMAIN
+  return cfg;
+}
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+int attack(uint32_t n, double timeout_s) {
+  firl::dds::Participant p(dds_config(), "dds_inject");
+  firl::dds::Signal signal;
+  firl::dds::Reader<Status> status_in(p, &signal);
+  firl::dds::Reader<Control> control_in(p, &signal);
+  firl::dds::Reader<Export> export_in(p, &signal);
+  firl::dds::Reader<Decision> decision_in(p, &signal);
+  firl::dds::Writer<Export> export_out(p);
+  firl::dds::Writer<WeightsMsg> weights_out(p);
+  const auto t0 = Clock::now();
+
+  std::map<uint32_t, Status> agents;     // newest status per agent
+  std::map<uint32_t, uint32_t> max_rejected;
+  std::map<uint32_t, uint64_t> statuses;  // heard per agent
+  std::set<uint32_t> decision_versions;
+  uint64_t decisions = 0;
+  bool shutdown = false;
+  Clock::time_point shutdown_at{};
+
+  // Real exports: the first arrival of each (agent, episode, round) with a valid body.
+  std::map<uint32_t, std::map<std::pair<uint32_t, uint32_t>, Export>> real;  // agent -> (ep, round) -> export
+  std::set<std::pair<uint32_t, uint32_t>> rounds_done;                       // (ep, round) with replays sent
+  uint64_t injected = 0, injected_rounds = 0;
+  // Pace of the episode: the longest gap between the first exports of consecutive rounds.
+  std::pair<uint32_t, uint32_t> last_key{0, 0};
+  Clock::time_point last_key_at{};
+  double slowest = 0.0;
+  uint32_t slowest_round = 0;
+
+  enum class Stage { kWaitAgents, kChecksum, kShape, kExports } stage = Stage::kWaitAgents;
+  auto all_rejected_at_least = [&](uint32_t k) {
+    if (agents.size() < n) return false;
+    for (uint32_t i = 0; i < n; ++i)
+      if (!agents.count(i) || agents[i].rejected < k) return false;
+    return true;
+  };
+
+  while (true) {
+    signal.wait_for(std::chrono::milliseconds(50));
+    std::vector<Status> ss;
+    status_in.take(ss);
+    for (auto& s : ss) {
+      if (s.role != Role::kAgent || s.id >= n) continue;
+      max_rejected[s.id] = std::max(max_rejected[s.id], s.rejected);
+      ++statuses[s.id];
+      agents[s.id] = s;
+    }
+    std::vector<Control> cs;
+    control_in.take(cs);
+    for (auto& c : cs)
+      if (c.kind == ControlKind::kShutdown && !shutdown) {
+        shutdown = true;
+        shutdown_at = Clock::now();
+      }
+    std::vector<Decision> ds;
+    decision_in.take(ds);
+    for (auto& d : ds) {
+      decision_versions.insert(d.policy_version);
+      ++decisions;
+    }
+
+    // Malformed weights, one kind at a time, each once every agent has counted the previous one.
+    if (stage == Stage::kWaitAgents && agents.size() >= n) {
+      say("agents seen " + std::to_string(agents.size()));
+      WeightsMsg m = policy::to_message(random_weights(1000, 11));
+      m.checksum ^= 0x5a5a5a5au;
+      weights_out.write(m);
+      stage = Stage::kChecksum;
+    } else if (stage == Stage::kChecksum && all_rejected_at_least(1)) {
+      WeightsMsg m = policy::to_message(random_weights(1001, 12));
+      for (auto& t : m.tensors)
+        if (t.name == "l2.bias") {  // 53 actions instead of 54, with a matching checksum
+          t.shape = {53};
+          t.data.resize(53);
+        }
+      m.checksum = policy::checksum(m);
+      weights_out.write(m);
+      stage = Stage::kShape;
+    } else if (stage == Stage::kShape && all_rejected_at_least(2)) {
+      say("weights injected");
+      stage = Stage::kExports;
+    }
+
+    std::vector<Export> es;
+    export_in.take(es);
+    for (auto& e : es) {
+      if (stage != Stage::kExports) continue;
+      // Only the real ones: known sender, well formed, first of their (episode, round).
+      if (e.agent_id >= n || e.features.size() != 3 || !std::isfinite(e.features[0]) ||
+          !std::isfinite(e.features[1]) || !std::isfinite(e.features[2]))
+        continue;
+      const auto key = std::make_pair(e.episode, e.round);
+      auto& mine = real[e.agent_id];
+      if (mine.count(key)) continue;
+      mine[key] = e;
+
+      Export nan_copy = e;  // same sender, episode and round, NaN features
+      nan_copy.features = {std::numeric_limits<float>::quiet_NaN(), 0.0f, e.features[2]};
+      export_out.write(nan_copy);
+      Export size_copy = e;  // same sender, episode and round, 5 features
+      size_copy.features = {0.1f, 0.2f, 0.3f, 0.4f, 0.5f};
+      export_out.write(size_copy);
+      Export stranger = e;  // a sender outside the swarm
+      stranger.agent_id = 999;
+      export_out.write(stranger);
+      injected += 3;
+
+      if (key > last_key || last_key_at == Clock::time_point{}) {
+        if (last_key_at != Clock::time_point{} && seconds_since(last_key_at) > slowest) {
+          slowest = seconds_since(last_key_at);
+          slowest_round = e.round;
+        }
+        last_key = key;
+        last_key_at = Clock::now();
+      }
+      if (e.round >= 2 && !rounds_done.count(key)) {
+        rounds_done.insert(key);
+        ++injected_rounds;
+        // Replays of round r-2: an old round for the others, the agent's own id for itself.
+        for (auto& [id, hist] : real) {
+          auto old = hist.find(std::make_pair(e.episode, e.round - 2));
+          if (old == hist.end()) continue;
+          export_out.write(old->second);
+          ++injected;
+        }
+      }
+    }
+
+    if (shutdown && seconds_since(shutdown_at) > 2.0) break;
+    if (seconds_since(t0) > timeout_s) {
+      say("timeout after " + std::to_string(timeout_s) + " s (stage " + std::to_string(static_cast<int>(stage)) + ")");
+      return 1;
+    }
+  }
+  for (uint32_t i = 0; i < n; ++i)
+    say("agent " + std::to_string(i) + " rejected " + std::to_string(max_rejected[i]) + " version " +
+        std::to_string(agents.count(i) ? agents[i].policy_version : 0) + " statuses " +
+        std::to_string(statuses[i]));
+  std::string vs;
+  for (uint32_t v : decision_versions) vs += (vs.empty() ? "" : ",") + std::to_string(v);
+  say("decisions " + std::to_string(decisions) + " versions " + vs);
+  say("injected exports " + std::to_string(injected) + " replay_rounds " + std::to_string(injected_rounds));
+  say("slowest round " + std::to_string(slowest_round) + " began " + std::to_string(slowest) + " s after the previous");
+  return 0;
+}
+
+int weights(uint32_t version, uint32_t n, double timeout_s) {
+  firl::dds::Participant p(dds_config(), "dds_inject");
+  firl::dds::Signal signal;
+  firl::dds::Reader<Status> status_in(p, &signal);
+  firl::dds::Writer<WeightsMsg> weights_out(p);
+  weights_out.write(policy::to_message(random_weights(version, 5)));
+  say("published t_ns=" + std::to_string(now_ns()));
+  const auto t0 = Clock::now();
+  std::set<uint32_t> first, done;
+  while (done.size() < n) {
+    signal.wait_for(std::chrono::milliseconds(20));
+    std::vector<Status> ss;
+    status_in.take(ss);
+    const long long t = now_ns();  // statuses queue on arrival; this wakes within microseconds
+    for (auto& s : ss) {
+      if (s.role != Role::kAgent || s.id == 0xFFFFFFFFu) continue;
+      if (first.insert(s.id).second)
+        say("first_status id=" + std::to_string(s.id) + " version=" + std::to_string(s.policy_version) +
+            " t_ns=" + std::to_string(t));
+      if (s.policy_version == version && done.insert(s.id).second)
+        say("version_status id=" + std::to_string(s.id) + " version=" + std::to_string(version) +
+            " t_ns=" + std::to_string(t));
+    }
+    if (seconds_since(t0) > timeout_s) {
+      say("timeout");
+      return 1;
+    }
+  }
+  return 0;
+}
+
+int wait_round(uint32_t round, double timeout_s) {
+  firl::dds::Participant p(dds_config(), "dds_inject");
+  firl::dds::Signal signal;
+  firl::dds::Reader<Decision> decision_in(p, &signal);
+  const auto t0 = Clock::now();
+  while (seconds_since(t0) < timeout_s) {
+    signal.wait_for(std::chrono::milliseconds(20));
+    std::vector<Decision> ds;
+    decision_in.take(ds);
+    for (auto& d : ds)
+      if (d.round >= round) {
+        say("round " + std::to_string(d.round) + " seen");
+        return 0;
+      }
+  }
+  say("timeout");
+  return 1;
+}
+
+int wait_learner(uint32_t episode, uint32_t round, double timeout_s) {
+  firl::dds::Participant p(dds_config(), "dds_inject");
+  firl::dds::Signal signal;
+  firl::dds::Reader<Status> status_in(p, &signal);
+  const auto t0 = Clock::now();
+  while (seconds_since(t0) < timeout_s) {
+    signal.wait_for(std::chrono::milliseconds(20));
+    std::vector<Status> ss;
+    status_in.take(ss);
+    for (auto& s : ss)
+      if (s.role == Role::kLearner && s.text == "ack" &&
+          (s.episode > episode || (s.episode == episode && s.round >= round))) {
+        say("learner at episode " + std::to_string(s.episode) + " round " + std::to_string(s.round) + " updates " +
+            std::to_string(s.updates));
+        return 0;
+      }
+  }
+  say("timeout");
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string mode = argc > 1 ? argv[1] : "";
+  try {
+    if (mode == "attack" && (argc == 3 || argc == 4))
+      return attack(static_cast<uint32_t>(std::atoi(argv[2])), argc == 4 ? std::atof(argv[3]) : 60.0);
+    if (mode == "weights" && (argc == 4 || argc == 5))
+      return weights(static_cast<uint32_t>(std::atoi(argv[2])), static_cast<uint32_t>(std::atoi(argv[3])),
+                     argc == 5 ? std::atof(argv[4]) : 30.0);
+    if (mode == "wait-round" && (argc == 3 || argc == 4))
+      return wait_round(static_cast<uint32_t>(std::atoi(argv[2])), argc == 4 ? std::atof(argv[3]) : 60.0);
+    if (mode == "wait-learner" && (argc == 4 || argc == 5))
+      return wait_learner(static_cast<uint32_t>(std::atoi(argv[2])), static_cast<uint32_t>(std::atoi(argv[3])),
+                          argc == 5 ? std::atof(argv[4]) : 60.0);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "dds_inject: %s\n", e.what());
+    return 1;
+  }
+  std::fprintf(stderr,
+               "usage: dds_inject attack N [TIMEOUT_S] | weights VERSION N [TIMEOUT_S] | wait-round R [TIMEOUT_S] | "
+               "wait-learner E R [TIMEOUT_S]\n");
+  return 2;
+}

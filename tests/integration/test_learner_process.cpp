@@ -1,0 +1,191 @@
+// firl-learner as a process with firl-coordinator (and firl-agent processes), on domains 121
+// and 123 of their own (test_learner_process_learning.cpp, label system, uses 122):
+//   (a) deterministic training is repeatable: two in-process runs with the same seed write the
+//       same train_episodes.csv (wall_s aside), and the same training with 9 agent processes
+//       gives the same episodes (coverage, reward, loss, updates ...) as in-process.
+//   (b) resume: the learner SIGKILLed mid-episode 1 and restarted with --resume continues from the
+//       checkpoint of episode 0 (updates counter, log line), train_episodes.csv stays one header
+//       plus well-formed rows, and the resumed episodes equal those of an uninterrupted run.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+
+#include <regex>
+#include <vector>
+
+#include "harness.hpp"
+
+using namespace firl;
+using namespace firl::testing;
+using namespace std::chrono_literals;
+
+namespace {
+
+using Env = std::map<std::string, std::string>;
+using Rows = std::vector<std::vector<std::string>>;
+
+Rows read_csv(const std::string& path) {
+  Rows rows;
+  std::istringstream in(slurp(path));
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> fields;
+    std::istringstream ls(line);
+    for (std::string f; std::getline(ls, f, ',');) fields.push_back(f);
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+size_t column(const Rows& rows, const std::string& name) {
+  for (size_t i = 0; !rows.empty() && i < rows[0].size(); ++i)
+    if (rows[0][i] == name) return i;
+  ADD_FAILURE() << "no column " << name;
+  return 0;
+}
+
+// The rows without the wall_s column (the only one that may differ between equal runs).
+Rows without_wall(Rows rows) {
+  if (rows.empty()) return rows;
+  const size_t w = column(rows, "wall_s");
+  for (auto& r : rows)
+    if (w < r.size()) r.erase(r.begin() + static_cast<long>(w));
+  return rows;
+}
+
+std::string config(const std::string& name) { return source("tests/integration/configs/" + name); }
+
+Env learner_env(int domain) { return {{"FIRL_DOMAIN", std::to_string(domain)}, {"OPENBLAS_NUM_THREADS", "2"}}; }
+
+struct Training {
+  std::string dir;          // learner output in dir/learner, coordinator's in dir/coordinator
+  int agents = 0;           // 0: --inproc
+  std::vector<std::string> coordinator_args;
+};
+
+// One training run to its end: learner (+ agents) + coordinator; checks every exit code.
+void train(const Training& t, const std::string& cfg, const Env& env, double timeout_s = 120) {
+  std::filesystem::create_directories(t.dir);
+  launch::Child learner({bin("firl-learner"), "--config", cfg, "--out", t.dir + "/learner"}, env, t.dir + "/learner.log");
+  std::vector<launch::Child> agents;
+  for (int i = 0; i < t.agents; ++i)
+    agents.emplace_back(std::vector<std::string>{bin("firl-agent"), "--config", cfg, "--id", std::to_string(i)}, env,
+                        t.dir + "/agent_" + std::to_string(i) + ".log", "agent " + std::to_string(i));
+  std::vector<std::string> argv = {bin("firl-coordinator"), "--config", cfg, "--mode", "train",
+                                   "--out", t.dir + "/coordinator"};
+  if (t.agents == 0) argv.push_back("--inproc");
+  argv.insert(argv.end(), t.coordinator_args.begin(), t.coordinator_args.end());
+  launch::Child coordinator(argv, env, t.dir + "/coordinator.log");
+  ASSERT_TRUE(coordinator.wait(std::chrono::duration<double>(timeout_s))) << slurp(t.dir + "/coordinator.log");
+  ASSERT_EQ(coordinator.status(), 0) << slurp(t.dir + "/coordinator.log") << slurp(t.dir + "/learner.log");
+  ASSERT_TRUE(learner.wait(30s)) << "the learner did not exit on the coordinator's shutdown";
+  ASSERT_EQ(learner.status(), 0) << slurp(t.dir + "/learner.log");
+  for (auto& a : agents) {
+    ASSERT_TRUE(a.wait(20s)) << a.name();
+    EXPECT_EQ(a.status(), 0) << a.name();
+  }
+}
+
+}  // namespace
+
+TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
+  const std::string dir = run_dir("learner_repeatable");
+  const Env env = learner_env(121);
+  const std::string cfg = config("learner9.yaml");
+  Training a{dir + "/inproc_a", 0, {}}, b{dir + "/inproc_b", 0, {}}, p{dir + "/processes", 9, {}};
+  ASSERT_NO_FATAL_FAILURE(train(a, cfg, env));
+  ASSERT_NO_FATAL_FAILURE(train(b, cfg, env));
+  ASSERT_NO_FATAL_FAILURE(train(p, cfg, env));
+
+  const Rows ra = read_csv(a.dir + "/learner/train_episodes.csv");
+  const Rows rb = read_csv(b.dir + "/learner/train_episodes.csv");
+  const Rows rp = read_csv(p.dir + "/learner/train_episodes.csv");
+  ASSERT_EQ(ra.size(), 3u) << slurp(a.dir + "/learner/train_episodes.csv");
+  ASSERT_EQ(rb.size(), 3u);
+  ASSERT_EQ(rp.size(), 3u) << slurp(p.dir + "/learner/train_episodes.csv");
+  EXPECT_EQ(without_wall(ra), without_wall(rb)) << slurp(a.dir + "/learner/train_episodes.csv")
+                                                << slurp(b.dir + "/learner/train_episodes.csv");
+  EXPECT_EQ(without_wall(ra), without_wall(rp)) << "in-process:\n"
+                                                << slurp(a.dir + "/learner/train_episodes.csv") << "processes:\n"
+                                                << slurp(p.dir + "/learner/train_episodes.csv");
+  // It trained: updates happened and the loss is a number.
+  const size_t updates = column(ra, "updates"), loss = column(ra, "loss");
+  EXPECT_GT(std::stoul(ra[2][updates]), std::stoul(ra[1][updates]));
+  EXPECT_GT(std::stod(ra[2][loss]), 0.0);
+  // Round by round, too.
+  EXPECT_EQ(slurp(a.dir + "/coordinator/steps.csv"), slurp(b.dir + "/coordinator/steps.csv"));
+  EXPECT_EQ(slurp(a.dir + "/coordinator/steps.csv"), slurp(p.dir + "/coordinator/steps.csv"));
+}
+
+TEST(LearnerProcess, ResumesFromCheckpointAfterKill) {
+  const std::string dir = run_dir("learner_resume");
+  const Env env = learner_env(123);
+  const std::string cfg = config("learner9_resume.yaml");
+
+  // The reference: episodes 0..2 without interruption.
+  Training whole{dir + "/whole", 0, {}};
+  ASSERT_NO_FATAL_FAILURE(train(whole, cfg, env));
+
+  // Episodes 0..2 again; the learner dies in the middle of episode 1.
+  const std::string run = dir + "/run";
+  std::filesystem::create_directories(run);
+  {
+    launch::Child learner({bin("firl-learner"), "--config", cfg, "--out", run + "/learner"}, env, run + "/learner_1.log");
+    launch::Child watch({tests_bin("dds_inject"), "wait-learner", "1", "40", "60"}, env, run + "/watch.log");
+    launch::Child coordinator({bin("firl-coordinator"), "--config", cfg, "--mode", "train", "--inproc", "--out",
+                               run + "/coordinator"},
+                              env, run + "/coordinator_1.log");
+    ASSERT_TRUE(watch.wait(70s));
+    ASSERT_EQ(watch.status(), 0) << slurp(run + "/watch.log") << slurp(run + "/coordinator_1.log");
+    learner.signal(SIGKILL);
+    ASSERT_TRUE(learner.wait(5s));
+    EXPECT_EQ(learner.status(), 128 + SIGKILL);
+    // The coordinator waits for acks that never come: stop it.
+    coordinator.stop(5s);
+  }
+  ASSERT_TRUE(std::filesystem::exists(run + "/learner/checkpoints/latest.ckpt"));
+  const Rows before = read_csv(run + "/learner/train_episodes.csv");
+  ASSERT_EQ(before.size(), 2u) << "episode 0 only: " << slurp(run + "/learner/train_episodes.csv");
+  const uint64_t ckpt_updates = std::stoull(before[1].at(column(before, "updates")));
+
+  // Restart with --resume; the coordinator continues with episode 1.
+  {
+    launch::Child learner({bin("firl-learner"), "--config", cfg, "--out", run + "/learner", "--resume"}, env,
+                          run + "/learner_2.log");
+    launch::Child coordinator({bin("firl-coordinator"), "--config", cfg, "--mode", "train", "--inproc", "--out",
+                               run + "/coordinator", "--first-episode", "1", "--episodes", "2"},
+                              env, run + "/coordinator_2.log");
+    ASSERT_TRUE(coordinator.wait(120s)) << slurp(run + "/coordinator_2.log");
+    ASSERT_EQ(coordinator.status(), 0) << slurp(run + "/coordinator_2.log") << slurp(run + "/learner_2.log");
+    ASSERT_TRUE(learner.wait(30s));
+    ASSERT_EQ(learner.status(), 0) << slurp(run + "/learner_2.log");
+  }
+  const std::string log = slurp(run + "/learner_2.log");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(resumed from \S+latest\.ckpt: (\d+) updates, episode (\d+))")))
+      << log;
+  EXPECT_EQ(std::stoull(m[1]), ckpt_updates) << log;
+  EXPECT_EQ(m[2], "0") << log;
+  std::printf("resumed at %llu updates (checkpoint of episode 0)\n", static_cast<unsigned long long>(ckpt_updates));
+
+  // One header, then one well-formed row per episode 0, 1, 2 with the updates counting on.
+  const std::string text = slurp(run + "/learner/train_episodes.csv");
+  EXPECT_EQ(count_lines_with(text, "episode,"), 1u) << text;
+  const Rows rows = read_csv(run + "/learner/train_episodes.csv");
+  ASSERT_EQ(rows.size(), 4u) << text;
+  EXPECT_EQ(rows[0].size(), 9u) << text;
+  const size_t ep = column(rows, "episode"), updates = column(rows, "updates");
+  for (size_t r = 1; r < rows.size(); ++r) {
+    ASSERT_EQ(rows[r].size(), rows[0].size()) << text;
+    for (const auto& f : rows[r]) {
+      size_t used = 0;
+      EXPECT_NO_THROW(std::stod(f, &used)) << text;
+      EXPECT_EQ(used, f.size()) << "'" << f << "' in\n" << text;
+    }
+    EXPECT_EQ(rows[r][ep], std::to_string(r - 1)) << text;
+  }
+  EXPECT_GT(std::stoull(rows[2][updates]), ckpt_updates) << text;
+  EXPECT_GT(std::stoull(rows[3][updates]), std::stoull(rows[2][updates])) << text;
+  // The checkpoint is exact: the resumed episodes are those of the uninterrupted run.
+  EXPECT_EQ(without_wall(rows), without_wall(read_csv(whole.dir + "/learner/train_episodes.csv")))
+      << "resumed:\n" << text << "uninterrupted:\n" << slurp(whole.dir + "/learner/train_episodes.csv");
+}

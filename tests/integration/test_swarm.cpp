@@ -1,0 +1,243 @@
+// The swarm as real processes: firl-coordinator with N firl-agent processes over DDS, on domains
+// 101..104 of their own.
+//   (a) 25 field-following agents, one 25-round episode: steps.csv row by row identical to the
+//       same episode with the agents' code in-process (--inproc), nothing held.
+//   (b) 9 agents with a learned policy from a file (random weights, version 7): both ways identical
+//       again, and every decision made with version 7.
+//   (c) an agent SIGKILLed mid-episode: the episode completes, the missing decisions are counted
+//       in steps.csv (held), the coordinator exits 0.
+//   (d) an agent never started: the coordinator gives up after discovery_timeout_s, naming it.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+
+#include <random>
+#include <vector>
+
+#include "harness.hpp"
+#include "policy/policy_weights.hpp"
+
+using namespace firl;
+using namespace firl::testing;
+using namespace std::chrono_literals;
+
+namespace {
+
+using Env = std::map<std::string, std::string>;
+using Rows = std::vector<std::vector<std::string>>;
+
+// A CSV file as rows of fields (header included). Empty when the file is missing.
+Rows read_csv(const std::string& path) {
+  Rows rows;
+  std::istringstream in(slurp(path));
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> fields;
+    std::istringstream ls(line);
+    for (std::string f; std::getline(ls, f, ',');) fields.push_back(f);
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+size_t column(const Rows& rows, const std::string& name) {
+  for (size_t i = 0; !rows.empty() && i < rows[0].size(); ++i)
+    if (rows[0][i] == name) return i;
+  ADD_FAILURE() << "no column " << name;
+  return 0;
+}
+
+std::string config(const std::string& name) { return source("tests/integration/configs/" + name); }
+
+// Agents 0..n-1 (except `skip`), each with its own log.
+std::vector<launch::Child> start_agents(uint32_t n, const std::string& cfg, const Env& env, const std::string& dir,
+                                        const std::vector<std::string>& extra = {}, int64_t skip = -1) {
+  std::vector<launch::Child> agents;
+  for (uint32_t i = 0; i < n; ++i) {
+    if (static_cast<int64_t>(i) == skip) continue;
+    std::vector<std::string> argv = {bin("firl-agent"), "--config", cfg, "--id", std::to_string(i)};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    agents.emplace_back(argv, env, dir + "/agent_" + std::to_string(i) + ".log", "agent " + std::to_string(i));
+  }
+  return agents;
+}
+
+// Every agent ended by itself (the coordinator's shutdown) with exit code 0.
+void expect_agents_exit_cleanly(std::vector<launch::Child>& agents, const std::string& dir) {
+  for (auto& a : agents) {
+    const bool ended = a.wait(20s);
+    EXPECT_TRUE(ended) << a.name() << " still running after the coordinator's shutdown";
+    if (!ended) a.signal(SIGKILL);
+    EXPECT_EQ(a.status(), 0) << a.name() << ": " << slurp(dir + "/agent_" + a.name().substr(6) + ".log");
+  }
+}
+
+// steps.csv of both runs: same rows, field by field, none held.
+void expect_same_steps(const std::string& a_path, const std::string& b_path, size_t rounds) {
+  const Rows a = read_csv(a_path), b = read_csv(b_path);
+  ASSERT_EQ(a.size(), rounds + 1) << a_path;
+  ASSERT_EQ(b.size(), rounds + 1) << b_path;
+  EXPECT_EQ(a[0], b[0]);
+  const size_t held = column(a, "held");
+  for (size_t r = 1; r < a.size(); ++r) {
+    EXPECT_EQ(a[r], b[r]) << "steps.csv row " << r << " differs:\n  inproc:    "
+                          << ::testing::PrintToString(a[r]) << "\n  processes: " << ::testing::PrintToString(b[r]);
+    EXPECT_EQ(b[r].at(held), "0") << "row " << r;
+  }
+}
+
+// Random weights of the default FIRL network, saved as a safetensors policy file.
+void write_random_policy(const std::string& path, uint32_t version, uint32_t seed) {
+  policy::Weights w;
+  w.version = version;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
+  for (const auto& [name, shape] : policy::expected_tensors(w.spec)) {
+    Tensor t;
+    t.name = name;
+    t.shape = shape;
+    size_t n = 1;
+    for (uint32_t d : shape) n *= d;
+    t.data.resize(n);
+    for (float& x : t.data) x = u(rng);
+    w.tensors.push_back(std::move(t));
+  }
+  policy::save_safetensors(path, w);
+}
+
+}  // namespace
+
+TEST(Swarm, TwentyFiveProcessesEqualInProcess) {
+  const std::string dir = run_dir("swarm_equivalence");
+  const Env env = {{"FIRL_DOMAIN", "101"}};
+  const std::string cfg = config("swarm25.yaml");
+  const std::vector<std::string> common = {"--config", cfg, "--mode", "eval", "--agent-policy", "field-following"};
+
+  std::vector<std::string> argv = {bin("firl-coordinator")};
+  argv.insert(argv.end(), common.begin(), common.end());
+  std::vector<std::string> inproc_argv = argv;
+  inproc_argv.insert(inproc_argv.end(), {"--inproc", "--out", dir + "/inproc"});
+  launch::Child inproc(inproc_argv, env, dir + "/coordinator_inproc.log");
+  ASSERT_TRUE(inproc.wait(60s)) << slurp(dir + "/coordinator_inproc.log");
+  ASSERT_EQ(inproc.status(), 0) << slurp(dir + "/coordinator_inproc.log");
+
+  auto agents = start_agents(25, cfg, env, dir, {"--agent-policy", "field-following"});
+  argv.insert(argv.end(), {"--out", dir + "/processes"});
+  launch::Child coordinator(argv, env, dir + "/coordinator.log");
+  ASSERT_TRUE(coordinator.wait(120s)) << slurp(dir + "/coordinator.log");
+  ASSERT_EQ(coordinator.status(), 0) << slurp(dir + "/coordinator.log");
+  expect_agents_exit_cleanly(agents, dir);
+
+  expect_same_steps(dir + "/inproc/steps.csv", dir + "/processes/steps.csv", 25);
+  // A trajectory that goes somewhere: field-following brings agents onto the phenomenon.
+  const Rows rows = read_csv(dir + "/processes/steps.csv");
+  ASSERT_EQ(rows.size(), 26u);
+  const size_t cov = column(rows, "coverage");
+  EXPECT_GT(std::stod(rows.back()[cov]), std::stod(rows[1][cov]) + 0.05);
+  std::printf("coverage round 0 %s -> round 24 %s\n", rows[1][cov].c_str(), rows.back()[cov].c_str());
+}
+
+TEST(Swarm, LearnedPolicyFileSameBothWays) {
+  const std::string dir = run_dir("swarm_learned");
+  const Env env = {{"FIRL_DOMAIN", "102"}};
+  const std::string cfg = config("swarm9.yaml");
+  const std::string policy_file = dir + "/random.safetensors";
+  write_random_policy(policy_file, 7, 2024);
+  ASSERT_EQ(policy::load_safetensors(policy_file).version, 7u);
+
+  const std::vector<std::string> argv = {bin("firl-coordinator"), "--config", cfg, "--mode", "eval",
+                                         "--policy", policy_file};
+  std::vector<std::string> inproc_argv = argv;
+  inproc_argv.insert(inproc_argv.end(), {"--inproc", "--out", dir + "/inproc"});
+  launch::Child inproc(inproc_argv, env, dir + "/coordinator_inproc.log");
+  ASSERT_TRUE(inproc.wait(60s)) << slurp(dir + "/coordinator_inproc.log");
+  ASSERT_EQ(inproc.status(), 0) << slurp(dir + "/coordinator_inproc.log");
+
+  // The agents get the policy over DDS, from the coordinator.
+  auto agents = start_agents(9, cfg, env, dir);
+  std::vector<std::string> procs_argv = argv;
+  procs_argv.insert(procs_argv.end(), {"--out", dir + "/processes"});
+  launch::Child coordinator(procs_argv, env, dir + "/coordinator.log");
+  ASSERT_TRUE(coordinator.wait(90s)) << slurp(dir + "/coordinator.log");
+  ASSERT_EQ(coordinator.status(), 0) << slurp(dir + "/coordinator.log");
+  expect_agents_exit_cleanly(agents, dir);
+
+  expect_same_steps(dir + "/inproc/steps.csv", dir + "/processes/steps.csv", 25);
+  for (const char* run : {"/inproc/steps.csv", "/processes/steps.csv"}) {
+    const Rows rows = read_csv(dir + run);
+    const size_t v = column(rows, "policy_version");
+    for (size_t r = 1; r < rows.size(); ++r) EXPECT_EQ(rows[r].at(v), "7") << run << " row " << r;
+  }
+  for (uint32_t i = 0; i < 9; ++i)
+    EXPECT_NE(slurp(dir + "/agent_" + std::to_string(i) + ".log").find("policy version 7 from the weights topic"),
+              std::string::npos)
+        << "agent " << i;
+}
+
+TEST(Swarm, AgentKilledMidEpisodeIsHeld) {
+  const std::string dir = run_dir("swarm_kill");
+  const Env env = {{"FIRL_DOMAIN", "103"}};
+  const std::string cfg = config("swarm9_kill.yaml");
+  const uint32_t victim = 4, rounds = 50, kill_after = 5;
+
+  auto agents = start_agents(9, cfg, env, dir);
+  launch::Child watch({tests_bin("dds_inject"), "wait-round", std::to_string(kill_after), "60"}, env,
+                      dir + "/watch.log");
+  launch::Child coordinator({bin("firl-coordinator"), "--config", cfg, "--mode", "eval", "--out", dir + "/out"}, env,
+                            dir + "/coordinator.log");
+  ASSERT_TRUE(watch.wait(70s));
+  ASSERT_EQ(watch.status(), 0) << slurp(dir + "/watch.log") << slurp(dir + "/coordinator.log");
+  ASSERT_TRUE(coordinator.running()) << "the episode ended before the kill: " << slurp(dir + "/coordinator.log");
+  agents[victim].signal(SIGKILL);
+  ASSERT_TRUE(agents[victim].wait(5s));
+  EXPECT_EQ(agents[victim].status(), 128 + SIGKILL);
+
+  ASSERT_TRUE(coordinator.wait(90s)) << slurp(dir + "/coordinator.log");
+  EXPECT_EQ(coordinator.status(), 0) << slurp(dir + "/coordinator.log");
+  const std::string log = slurp(dir + "/coordinator.log");
+  EXPECT_NE(log.find("episode 1/1"), std::string::npos) << log;
+
+  const Rows rows = read_csv(dir + "/out/steps.csv");
+  ASSERT_EQ(rows.size(), rounds + 1u) << slurp(dir + "/out/steps.csv");
+  const size_t held = column(rows, "held"), round = column(rows, "round");
+  uint64_t total = 0;
+  for (size_t r = 1; r < rows.size(); ++r) {
+    const int h = std::stoi(rows[r].at(held));
+    total += h;
+    // Before the kill everyone answered; it happened after round `kill_after` was decided.
+    if (std::stoul(rows[r].at(round)) < kill_after) {
+      EXPECT_EQ(h, 0) << "round " << rows[r].at(round);
+    }
+  }
+  // From the kill on, the dead agent holds every round (and only it, normally).
+  for (size_t r = rows.size() - 10; r < rows.size(); ++r) EXPECT_GE(std::stoi(rows[r].at(held)), 1) << "row " << r;
+  EXPECT_GT(total, 0u);
+  const Rows eps = read_csv(dir + "/out/episodes.csv");
+  ASSERT_EQ(eps.size(), 2u);
+  EXPECT_EQ(std::stoul(eps[1].at(column(eps, "held"))), total);
+  std::printf("held decisions after killing agent %u: %llu over %u rounds\n", victim,
+              static_cast<unsigned long long>(total), rounds);
+
+  agents.erase(agents.begin() + victim);
+  expect_agents_exit_cleanly(agents, dir);
+}
+
+TEST(Swarm, MissingAgentIsNamed) {
+  const std::string dir = run_dir("swarm_missing");
+  const Env env = {{"FIRL_DOMAIN", "104"}};
+  const std::string cfg = config("swarm4_missing.yaml");
+  auto agents = start_agents(4, cfg, env, dir, {}, /*skip=*/2);
+  launch::Child coordinator({bin("firl-coordinator"), "--config", cfg, "--mode", "eval", "--out", dir + "/out"}, env,
+                            dir + "/coordinator.log");
+  ASSERT_TRUE(coordinator.wait(30s)) << slurp(dir + "/coordinator.log");
+  EXPECT_NE(coordinator.status(), 0);
+  const std::string log = slurp(dir + "/coordinator.log");
+  EXPECT_NE(log.find("agents did not appear within"), std::string::npos) << log;
+  EXPECT_NE(log.find("1 of 4 missing: 2"), std::string::npos) << log;
+  // No round was played.
+  EXPECT_EQ(read_csv(dir + "/out/steps.csv").size(), 1u);
+  // The agents that did start are still waiting; they stop cleanly on SIGTERM.
+  for (auto& a : agents) {
+    EXPECT_TRUE(a.running()) << a.name();
+    EXPECT_EQ(a.stop(5s), 0) << a.name();
+  }
+}
