@@ -6,9 +6,13 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <vector>
 #include <sstream>
 #include <string>
 #include <thread>
+
+#include <gtest/gtest.h>
 
 #include "launch/process.hpp"
 
@@ -41,6 +45,32 @@ inline size_t count_lines_with(const std::string& text, const std::string& needl
     if (line.find(needle) != std::string::npos) ++n;
   return n;
 }
+
+using Env = std::map<std::string, std::string>;
+using Rows = std::vector<std::vector<std::string>>;
+
+// A CSV file as rows of fields (header included). Empty when the file is missing.
+inline Rows read_csv(const std::string& path) {
+  Rows rows;
+  std::istringstream in(slurp(path));
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> fields;
+    std::istringstream ls(line);
+    for (std::string f; std::getline(ls, f, ',');) fields.push_back(f);
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+inline size_t column(const Rows& rows, const std::string& name) {
+  for (size_t i = 0; !rows.empty() && i < rows[0].size(); ++i)
+    if (rows[0][i] == name) return i;
+  ADD_FAILURE() << "no column " << name;
+  return 0;
+}
+
+// A config file of the integration tests.
+inline std::string config(const std::string& name) { return source("tests/integration/configs/" + name); }
 
 // Polls `pred` until true or the timeout passes.
 template <class Pred>

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "harness.hpp"
+#include "policy_fixture.hpp"
 #include "policy/policy_weights.hpp"
 
 using namespace firl;
@@ -26,47 +27,8 @@ using namespace std::chrono_literals;
 
 namespace {
 
-using Env = std::map<std::string, std::string>;
-using Rows = std::vector<std::vector<std::string>>;
 
-Rows read_csv(const std::string& path) {
-  Rows rows;
-  std::istringstream in(slurp(path));
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> fields;
-    std::istringstream ls(line);
-    for (std::string f; std::getline(ls, f, ',');) fields.push_back(f);
-    rows.push_back(fields);
-  }
-  return rows;
-}
 
-size_t column(const Rows& rows, const std::string& name) {
-  for (size_t i = 0; !rows.empty() && i < rows[0].size(); ++i)
-    if (rows[0][i] == name) return i;
-  ADD_FAILURE() << "no column " << name;
-  return 0;
-}
-
-std::string config(const std::string& name) { return source("tests/integration/configs/" + name); }
-
-void write_random_policy(const std::string& path, uint32_t version, uint32_t seed) {
-  policy::Weights w;
-  w.version = version;
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
-  for (const auto& [name, shape] : policy::expected_tensors(w.spec)) {
-    Tensor t;
-    t.name = name;
-    t.shape = shape;
-    size_t n = 1;
-    for (uint32_t d : shape) n *= d;
-    t.data.resize(n);
-    for (float& x : t.data) x = u(rng);
-    w.tensors.push_back(std::move(t));
-  }
-  policy::save_safetensors(path, w);
-}
 
 // The number after `key=` on the first line starting with `prefix` that has it, or -1.
 long long field_after(const std::string& text, const std::string& prefix, const std::string& key) {

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "harness.hpp"
+#include "policy_fixture.hpp"
 #include "policy/policy_weights.hpp"
 
 using namespace firl;
@@ -23,30 +24,7 @@ using namespace std::chrono_literals;
 
 namespace {
 
-using Env = std::map<std::string, std::string>;
-using Rows = std::vector<std::vector<std::string>>;
 
-// A CSV file as rows of fields (header included). Empty when the file is missing.
-Rows read_csv(const std::string& path) {
-  Rows rows;
-  std::istringstream in(slurp(path));
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> fields;
-    std::istringstream ls(line);
-    for (std::string f; std::getline(ls, f, ',');) fields.push_back(f);
-    rows.push_back(fields);
-  }
-  return rows;
-}
-
-size_t column(const Rows& rows, const std::string& name) {
-  for (size_t i = 0; !rows.empty() && i < rows[0].size(); ++i)
-    if (rows[0][i] == name) return i;
-  ADD_FAILURE() << "no column " << name;
-  return 0;
-}
-
-std::string config(const std::string& name) { return source("tests/integration/configs/" + name); }
 
 // Agents 0..n-1 (except `skip`), each with its own log.
 std::vector<launch::Child> start_agents(uint32_t n, const std::string& cfg, const Env& env, const std::string& dir,
@@ -86,23 +64,6 @@ void expect_same_steps(const std::string& a_path, const std::string& b_path, siz
 }
 
 // Random weights of the default FIRL network, saved as a safetensors policy file.
-void write_random_policy(const std::string& path, uint32_t version, uint32_t seed) {
-  policy::Weights w;
-  w.version = version;
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
-  for (const auto& [name, shape] : policy::expected_tensors(w.spec)) {
-    Tensor t;
-    t.name = name;
-    t.shape = shape;
-    size_t n = 1;
-    for (uint32_t d : shape) n *= d;
-    t.data.resize(n);
-    for (float& x : t.data) x = u(rng);
-    w.tensors.push_back(std::move(t));
-  }
-  policy::save_safetensors(path, w);
-}
 
 }  // namespace
 
