@@ -95,6 +95,17 @@ struct AgentNode::Impl {
   Clock::time_point t0 = Clock::now();
 
   explicit Impl(NodeOptions o) : opt(std::move(o)), cfg(opt.config) {}
+  // DDS endpoints go first: their listener threads use the inbox and the core declared below them.
+  ~Impl() {
+    perception_in.reset();
+    exports_in.reset();
+    weights_in.reset();
+    control_in.reset();
+    export_out.reset();
+    decision_out.reset();
+    status_out.reset();
+    participant.reset();
+  }
 
   void log(const std::string& s) const {
     std::fprintf(stderr, "[agent %s] %s\n", tag.c_str(), s.c_str());
