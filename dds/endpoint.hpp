@@ -50,14 +50,7 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     namespace fdds = eprosima::fastdds::dds;
     fdds::Topic* topic = p.topic(Traits::kName, new typename Traits::PubSub());
     publisher_ = p.publisher();
-    if (!partition.empty()) {
-      fdds::PublisherQos pq = fdds::PUBLISHER_QOS_DEFAULT;
-      pq.partition().push_back(partition.c_str());
-      own_publisher_ = p.get()->create_publisher(pq);
-      if (own_publisher_ == nullptr)
-        throw DdsError("cannot create DDS publisher in partition " + partition + " for topic " + Traits::kName);
-      publisher_ = own_publisher_;
-    }
+    if (!partition.empty()) publisher_ = own_publisher_ = p.create_partition_publisher(partition, Traits::kName);
     fdds::DataWriterQos qos;
     if (publisher_->get_datawriter_qos_from_profile(Traits::kName, qos) !=
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
@@ -117,14 +110,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     namespace fdds = eprosima::fastdds::dds;
     fdds::Topic* topic = p.topic(Traits::kName, new typename Traits::PubSub());
     subscriber_ = p.subscriber();
-    if (!partition.empty()) {
-      fdds::SubscriberQos sq = fdds::SUBSCRIBER_QOS_DEFAULT;
-      sq.partition().push_back(partition.c_str());
-      own_subscriber_ = p.get()->create_subscriber(sq);
-      if (own_subscriber_ == nullptr)
-        throw DdsError("cannot create DDS subscriber in partition " + partition + " for topic " + Traits::kName);
-      subscriber_ = own_subscriber_;
-    }
+    if (!partition.empty()) subscriber_ = own_subscriber_ = p.create_partition_subscriber(partition, Traits::kName);
     fdds::DataReaderQos qos;
     if (subscriber_->get_datareader_qos_from_profile(Traits::kName, qos) !=
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)

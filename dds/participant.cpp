@@ -202,6 +202,22 @@ Participant::~Participant() {
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
 
+fdds::Publisher* Participant::create_partition_publisher(const std::string& partition, const std::string& topic) {
+  fdds::PublisherQos pq = fdds::PUBLISHER_QOS_DEFAULT;
+  pq.partition().push_back(partition.c_str());
+  fdds::Publisher* pub = participant_->create_publisher(pq);
+  if (pub == nullptr) throw DdsError("cannot create DDS publisher in partition " + partition + " for topic " + topic);
+  return pub;
+}
+
+fdds::Subscriber* Participant::create_partition_subscriber(const std::string& partition, const std::string& topic) {
+  fdds::SubscriberQos sq = fdds::SUBSCRIBER_QOS_DEFAULT;
+  sq.partition().push_back(partition.c_str());
+  fdds::Subscriber* sub = participant_->create_subscriber(sq);
+  if (sub == nullptr) throw DdsError("cannot create DDS subscriber in partition " + partition + " for topic " + topic);
+  return sub;
+}
+
 fdds::Topic* Participant::topic(const std::string& topic_name, fdds::TopicDataType* type_support) {
   std::lock_guard<std::mutex> lk(mu_);
   if (auto* desc = participant_->lookup_topicdescription(topic_name)) return static_cast<fdds::Topic*>(desc);

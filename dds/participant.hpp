@@ -74,6 +74,12 @@ class Participant {
   uint32_t domain() const { return domain_; }
   const std::string& profile_name() const { return profile_name_; }
 
+  // A publisher / subscriber of its own in one DDS partition (`topic` only names it in errors).
+  // Throws DdsError; the caller deletes it with get()->delete_publisher / delete_subscriber.
+  eprosima::fastdds::dds::Publisher* create_partition_publisher(const std::string& partition, const std::string& topic);
+  eprosima::fastdds::dds::Subscriber* create_partition_subscriber(const std::string& partition,
+                                                                  const std::string& topic);
+
   // The topic of that name, registering the type on first use. Thread-safe.
   eprosima::fastdds::dds::Topic* topic(const std::string& topic_name,
                                        eprosima::fastdds::dds::TopicDataType* type_support);

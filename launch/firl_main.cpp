@@ -138,6 +138,19 @@ class Progress {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
 
+// The swarm of one run folder: its config file and processes.
+launch::SwarmPlan plan_for(const config::Config& cfg, const std::string& dir, bool train, bool agent_processes) {
+  launch::SwarmPlan plan;
+  plan.bin_dir = launch::self_dir();
+  plan.config_file = dir + "/config.yaml";
+  plan.out_dir = dir;
+  plan.train = train;
+  plan.agent_processes = agent_processes;
+  plan.num_agents = cfg.world.num_agents();
+  plan.max_restarts = cfg.launch.max_restarts;
+  return plan;
+}
+
 // Pictures of chosen rounds of one episode and a GIF of it, from RUN/trace.csv (firl pictures).
 void draw_pictures(const std::string& run_dir, uint32_t episode, const std::string& rounds) {
   std::vector<std::string> a = {"firl pictures", run_dir, "--episode", std::to_string(episode), "--rounds", rounds,
@@ -166,14 +179,7 @@ int cmd_launch(const std::string& file, const std::string& out_override) {
   const std::string out = out_override.empty() ? cfg.launch.out : out_override;
   fs::create_directories(out);
   write_text(out + "/config.yaml", config::to_yaml(cfg));
-  launch::SwarmPlan plan;
-  plan.bin_dir = launch::self_dir();
-  plan.config_file = out + "/config.yaml";
-  plan.out_dir = out;
-  plan.train = cfg.launch.train;
-  plan.agent_processes = cfg.launch.agent_processes;
-  plan.num_agents = cfg.world.num_agents();
-  plan.max_restarts = cfg.launch.max_restarts;
+  launch::SwarmPlan plan = plan_for(cfg, out, cfg.launch.train, cfg.launch.agent_processes);
   plan.policy = cfg.launch.policy;
   if (!plan.train && cfg.agent.policy == config::PolicyKind::kLearned && plan.policy.empty())
     throw std::runtime_error(file + ": launch.mode eval with agent.policy learned needs launch.policy (a safetensors file)");
@@ -210,14 +216,7 @@ int cmd_train(const std::string& config_path, const std::string& out, const std:
   if (done >= cfg.episode.episodes) {
     std::fprintf(stderr, "[firl] %s already holds %u episodes\n", out.c_str(), done);
   } else {
-    launch::SwarmPlan plan;
-    plan.bin_dir = launch::self_dir();
-    plan.config_file = out + "/config.yaml";
-    plan.out_dir = out;
-    plan.train = true;
-    plan.agent_processes = mode == "processes";
-    plan.num_agents = cfg.world.num_agents();
-    plan.max_restarts = cfg.launch.max_restarts;
+    launch::SwarmPlan plan = plan_for(cfg, out, true, mode == "processes");
     plan.resume = resume;
     plan.coordinator_args = {"--quiet", "--first-episode", std::to_string(done), "--episodes",
                              std::to_string(cfg.episode.episodes - done)};
@@ -298,13 +297,7 @@ int cmd_eval(const std::vector<std::string>& policies, const std::vector<std::st
       fs::create_directories(dir);
       for (const char* f : {"/episodes.csv", "/steps.csv"}) fs::remove(dir + f);
       write_text(dir + "/config.yaml", config::to_yaml(cfg));
-      launch::SwarmPlan plan;
-      plan.bin_dir = launch::self_dir();
-      plan.config_file = dir + "/config.yaml";
-      plan.out_dir = dir;
-      plan.train = false;
-      plan.agent_processes = mode == "processes";
-      plan.num_agents = cfg.world.num_agents();
+      launch::SwarmPlan plan = plan_for(cfg, dir, false, mode == "processes");
       plan.policy = p.file;
       plan.coordinator_args = {"--quiet", "--first-episode", std::to_string(first_episode)};
       if (!pictures.empty()) plan.coordinator_args.push_back("--trace");

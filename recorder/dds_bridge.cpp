@@ -68,14 +68,7 @@ RawReader::RawReader(firl::dds::Participant& p, const TopicType& type, const std
     : participant_(p), codec_(type.make()), callback_(std::move(cb)) {
   fdds::Topic* topic = p.topic(type.topic, type.make());
   subscriber_ = p.subscriber();
-  if (!partition.empty()) {
-    fdds::SubscriberQos sq = fdds::SUBSCRIBER_QOS_DEFAULT;
-    sq.partition().push_back(partition.c_str());
-    own_subscriber_ = p.get()->create_subscriber(sq);
-    if (own_subscriber_ == nullptr)
-      throw firl::dds::DdsError("cannot create DDS subscriber in partition " + partition + " for topic " + type.topic);
-    subscriber_ = own_subscriber_;
-  }
+  if (!partition.empty()) subscriber_ = own_subscriber_ = p.create_partition_subscriber(partition, type.topic);
   fdds::DataReaderQos qos;
   if (subscriber_->get_datareader_qos_from_profile(type.topic, qos) != ReturnCode_t::RETCODE_OK)
     throw firl::dds::DdsError("no data_reader profile '" + type.topic + "' in the DDS profiles");
@@ -128,14 +121,7 @@ RawWriter::RawWriter(firl::dds::Participant& p, const TopicType& type, const std
   sample_ = codec_->createData();
   fdds::Topic* topic = p.topic(type.topic, type.make());
   publisher_ = p.publisher();
-  if (!partition.empty()) {
-    fdds::PublisherQos pq = fdds::PUBLISHER_QOS_DEFAULT;
-    pq.partition().push_back(partition.c_str());
-    own_publisher_ = p.get()->create_publisher(pq);
-    if (own_publisher_ == nullptr)
-      throw firl::dds::DdsError("cannot create DDS publisher in partition " + partition + " for topic " + type.topic);
-    publisher_ = own_publisher_;
-  }
+  if (!partition.empty()) publisher_ = own_publisher_ = p.create_partition_publisher(partition, type.topic);
   fdds::DataWriterQos qos;
   if (publisher_->get_datawriter_qos_from_profile(type.topic, qos) != ReturnCode_t::RETCODE_OK)
     throw firl::dds::DdsError("no data_writer profile '" + type.topic + "' in the DDS profiles");
