@@ -36,7 +36,7 @@ e = s.get("two-zones", {}).get("FIRL")
 if e and "zones" in e and len(e["zones"]) >= 2:
     z0, z1 = e["zones"][0]["coverage_final"]["mean"], e["zones"][1]["coverage_final"]["mean"]
     claim("FIRL splits the swarm in balance on Two Zones (zone coverages within 5 percentage points)",
-          f"zone 0 {z0:.3f}, zone 1 {z1:.3f}, |diff| {abs(z0 - z1):.3f}", abs(z0 - z1) <= 0.05)
+          f"zone 0 {z0:.3f}, zone 1 {z1:.3f}, difference {abs(z0 - z1):.3f}", abs(z0 - z1) <= 0.05)
 m_fix, m_mov = get("zone-fixed", "MLP", "coverage_mean"), get("moving", "MLP", "coverage_mean")
 f_fix = get("zone-fixed", "FIRL", "coverage_mean")
 if None not in (m_fix, f_fix):
