@@ -198,7 +198,8 @@ struct AgentNode::Impl {
     std::vector<Control> cs;
     control_in->take(cs);
     for (auto& c : cs) {
-      if (c.kind == ControlKind::kShutdown) shutdown = true;
+      // A shutdown counts only once this agent has taken part in the run (see the learner).
+      if (c.kind == ControlKind::kShutdown && episode_started) shutdown = true;
       if (c.kind == ControlKind::kEpisodeStart && (!pending_start || c.episode >= pending_start->episode))
         pending_start = c;
     }

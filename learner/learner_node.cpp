@@ -39,6 +39,7 @@ struct LearnerNode::Impl {
   double last_loss = 0.0;
   uint32_t last_episode = 0, last_round = 0;
   bool any_step = false;
+  bool run_started = false;  // an episode start of the current run was seen
   Clock::time_point t0 = Clock::now();
   double wall_offset = 0.0;  // wall time of earlier runs (resume)
   Clock::time_point last_heartbeat{};
@@ -169,8 +170,12 @@ struct LearnerNode::Impl {
       signal.wait_for(std::chrono::milliseconds(500));
       cs.clear();
       control_in->take(cs);
-      for (const auto& c : cs)
-        if (c.kind == ControlKind::kShutdown) shutdown = true;
+      for (const auto& c : cs) {
+        if (c.kind == ControlKind::kEpisodeStart) run_started = true;
+        // A shutdown counts only once this run has begun: a transient-local or stale one left by
+        // an earlier coordinator must not end a learner that has just started.
+        if (c.kind == ControlKind::kShutdown && (run_started || any_step)) shutdown = true;
+      }
       steps.clear();
       steps_in->take(steps);
       for (const auto& s : steps) handle(s);
