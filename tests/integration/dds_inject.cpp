@@ -34,6 +34,7 @@
 #include <thread>
 #include <vector>
 
+#include "policy_fixture.hpp"
 #include "dds/endpoint.hpp"
 #include "policy/policy_weights.hpp"
 
@@ -53,23 +54,7 @@ void say(const std::string& s) {
 }
 
 // Valid random weights of the default FIRL network (gnn/firl, 3 -> 256 -> 256 -> 54).
-policy::Weights random_weights(uint32_t version, uint32_t seed) {
-  policy::Weights w;
-  w.version = version;
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-0.2f, 0.2f);
-  for (const auto& [name, shape] : policy::expected_tensors(w.spec)) {
-    Tensor t;
-    t.name = name;
-    t.shape = shape;
-    size_t n = 1;
-    for (uint32_t d : shape) n *= d;
-    t.data.resize(n);
-    for (float& x : t.data) x = u(rng);
-    w.tensors.push_back(std::move(t));
-  }
-  return w;
-}
+policy::Weights random_weights(uint32_t version, uint32_t seed) { return firl::testing::random_weights(version, seed, 0.2f); }
 
 config::DdsConfig dds_config() {
   config::DdsConfig cfg;

@@ -8,12 +8,12 @@
 
 namespace firl::testing {
 
-// A GNN/FIRL policy of the default spec with uniform random weights in [-0.3, 0.3].
-inline void write_random_policy(const std::string& path, uint32_t version, uint32_t seed) {
+// Valid weights of the default FIRL network (gnn/firl) with uniform random values in [-scale, scale].
+inline policy::Weights random_weights(uint32_t version, uint32_t seed, float scale) {
   policy::Weights w;
   w.version = version;
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
+  std::uniform_real_distribution<float> u(-scale, scale);
   for (const auto& [name, shape] : policy::expected_tensors(w.spec)) {
     Tensor t;
     t.name = name;
@@ -24,7 +24,12 @@ inline void write_random_policy(const std::string& path, uint32_t version, uint3
     for (float& x : t.data) x = u(rng);
     w.tensors.push_back(std::move(t));
   }
-  policy::save_safetensors(path, w);
+  return w;
+}
+
+// Such a policy (scale 0.3) as a safetensors file.
+inline void write_random_policy(const std::string& path, uint32_t version, uint32_t seed) {
+  policy::save_safetensors(path, random_weights(version, seed, 0.3f));
 }
 
 }  // namespace firl::testing
