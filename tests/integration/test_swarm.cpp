@@ -138,7 +138,7 @@ TEST(Swarm, AgentKilledMidEpisodeIsHeld) {
   const std::string dir = run_dir("swarm_kill");
   const Env env = {{"FIRL_DOMAIN", "103"}};
   const std::string cfg = config("swarm9_kill.yaml");
-  const uint32_t victim = 4, rounds = 50, kill_after = 5;
+  const uint32_t victim = 4, rounds = 300, kill_after = 5;
 
   auto agents = start_agents(9, cfg, env, dir);
   launch::Child watch({tests_bin("dds_inject"), "wait-round", std::to_string(kill_after), "60"}, env,

@@ -9,11 +9,11 @@ world:
       amplitude: 1.0
       sigma: 100
 episode:
-  rounds: 50
+  rounds: 300
   episodes: 1
 agent:
   policy: field-following
-  export_deadline_ms: 60
+  export_deadline_ms: 40
 coordinator:
-  decision_deadline_ms: 300
+  decision_deadline_ms: 100
   discovery_timeout_s: 30
