@@ -21,6 +21,7 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # Dependencies (Debian 12 packages; scripts/install_deps.sh installs them)
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
+find_package(OpenSSL REQUIRED)  # DDS-Security files are checked before Fast DDS reads them
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json REQUIRED)

@@ -145,7 +145,9 @@ struct AgentNode::Impl {
   }
 
   void setup() {
-    participant = std::make_unique<dds::Participant>(cfg.dds, "firl-agent");
+    // Its DDS-Security identity: agent-<id>, or the shared `agent` identity while the id is unknown.
+    participant = std::make_unique<dds::Participant>(cfg.dds, "firl-agent",
+                                                     opt.id >= 0 ? "agent-" + std::to_string(opt.id) : "agent");
     control_in = std::make_unique<dds::Reader<Control>>(*participant, &signal);
     status_out = std::make_unique<dds::Writer<Status>>(*participant);
     tag = opt.id >= 0 ? std::to_string(opt.id) : "auto";
@@ -156,7 +158,11 @@ struct AgentNode::Impl {
                                std::to_string(cfg.world.num_agents()) + " agents");
     core = std::make_unique<AgentCore>(id, cfg.agent, cfg.world, cfg.feature_set(), make_policy(cfg));
     core->set_synchronous(!opt.asynchronous);
-    if (!opt.policy_file.empty()) install(policy::load_safetensors(opt.policy_file), opt.policy_file);
+    if (!opt.policy_file.empty()) {
+      policy::Weights w = policy::load_safetensors(opt.policy_file);
+      if (w.version == 0) w.version = 1;  // as the coordinator hands such a file out
+      install(w, opt.policy_file);
+    }
     weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
     exports_in = std::make_unique<dds::Reader<Export>>(*participant, nullptr,
                                                         [this](Export&& e) { on_export(std::move(e)); });
@@ -165,8 +171,8 @@ struct AgentNode::Impl {
                                                               dds::perception_partition(id));
     export_out = std::make_unique<dds::Writer<Export>>(*participant);
     decision_out = std::make_unique<dds::Writer<Decision>>(*participant);
-    log(std::string("joined domain ") + std::to_string(participant->domain()) + " (" + participant->profile_name() +
-        ", " + (opt.asynchronous ? "asynchronous" : "synchronous") + ")");
+    log(std::string("joined domain ") + std::to_string(participant->domain()) + " (" + participant->describe() + ", " +
+        (opt.asynchronous ? "asynchronous" : "synchronous") + ")");
   }
 
   // Swaps in new weights between rounds; a bad message is logged and the current policy kept.

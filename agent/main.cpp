@@ -12,6 +12,7 @@
 int main(int argc, char** argv) {
   CLI::App cli{"firl-agent: one FIRL agent (field program + GNN policy) over DDS"};
   std::string config_path, id_text = "auto", mode = "sync", policy_file, agent_policy;
+  std::string identity;
   int64_t domain = -1;
   cli.add_option("--config", config_path, "YAML config (defaults: the case study)")->check(CLI::ExistingFile);
   cli.add_option("--id", id_text, "agent id (0..N-1), or 'auto' to get a free one from the coordinator")
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   cli.add_option("--agent-policy", agent_policy, "override agent.policy (learned|field-following|random)")
       ->check(CLI::IsMember({"learned", "field-following", "random"}));
   cli.add_option("--domain", domain, "DDS domain id (FIRL_DOMAIN overrides)")->check(CLI::Range(0, 232));
+  cli.add_option("--identity", identity, "DDS-Security identity (default: agent-<id>, or agent with --id auto)");
   CLI11_PARSE(cli, argc, argv);
 
   firl::agent::AgentNode* node_ptr = nullptr;
@@ -35,6 +37,7 @@ int main(int argc, char** argv) {
     firl::agent::NodeOptions opt;
     opt.config = config_path.empty() ? firl::config::Config{} : firl::config::load_file(config_path);
     if (domain >= 0) opt.config.dds.domain = static_cast<uint32_t>(domain);
+    if (!identity.empty()) opt.config.dds.security.identity = identity;
     if (!agent_policy.empty())
       opt.config.agent.policy = agent_policy == "learned" ? firl::config::PolicyKind::kLearned
                                 : agent_policy == "random" ? firl::config::PolicyKind::kRandom

@@ -94,6 +94,24 @@ struct LearnerConfig {
 
 enum class Profile { kLocal, kNetwork, kDiscoveryServer };
 
+// DDS-Security with Fast DDS's builtin plugins: every participant authenticates with a certificate
+// of the identity CA (PKI-DH), the signed governance and permissions say what it may publish and
+// read (Access-Permissions), and protected traffic is encrypted (AES-GCM-GMAC). `dir` is a folder
+// made by scripts/make_security.sh; an empty path below means that folder's file of that name.
+// Paths relative to the working directory.
+struct SecurityConfig {
+  bool enabled = false;         // off: plain DDS
+  std::string dir;              // identity_ca.pem, permissions_ca.pem, governance.p7s, permissions.p7s, identities/
+  std::string identity;         // this process's identity (identities/<identity>/); empty: $FIRL_IDENTITY, else by role
+                                // (coordinator, learner, agent-<id>, agent for --id auto, recorder, viewer)
+  std::string identity_ca;      // default <dir>/identity_ca.pem
+  std::string permissions_ca;   // default <dir>/permissions_ca.pem
+  std::string governance;       // default <dir>/governance.p7s (S/MIME signed by the permissions CA)
+  std::string permissions;      // default <dir>/permissions.p7s (S/MIME signed by the permissions CA)
+  std::string certificate;      // default <dir>/identities/<identity>/cert.pem (only for a config one process reads)
+  std::string private_key;      // default <dir>/identities/<identity>/key.pem (idem)
+};
+
 struct DdsConfig {
   Profile profile = Profile::kLocal;   // local: shared memory + UDP on 127.0.0.1 only
   uint32_t domain = 0;                 // FIRL_DOMAIN overrides
@@ -102,6 +120,7 @@ struct DdsConfig {
   std::string profiles_file;           // XML profiles; empty: the installed/bundled one
   uint32_t test_drop_percent = 0;      // > 0: Fast DDS's lossy test transport drops this % of data
                                        // messages (only inside an isolated network namespace)
+  SecurityConfig security;             // DDS-Security (authentication, access control, encryption)
 };
 
 struct CoordinatorConfig {

@@ -270,6 +270,36 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
   dds.string("server", cfg.dds.server);
   dds.string("profiles_file", cfg.dds.profiles_file);
   dds.integer("test_drop_percent", cfg.dds.test_drop_percent, 0, 100);
+  YAML::Node sec_node = dds.raw("security");
+  Section sec(sec_node, file, "dds.security");
+  SecurityConfig& sc = cfg.dds.security;
+  sec.boolean("enabled", sc.enabled);
+  sec.string("dir", sc.dir);
+  sec.string("identity", sc.identity);
+  sec.string("identity_ca", sc.identity_ca);
+  sec.string("permissions_ca", sc.permissions_ca);
+  sec.string("governance", sc.governance);
+  sec.string("permissions", sc.permissions);
+  sec.string("certificate", sc.certificate);
+  sec.string("private_key", sc.private_key);
+  sec.finish();
+  if (sc.identity.find_first_of("/\\") != std::string::npos || sc.identity == "." || sc.identity == "..")
+    sec.fail(sec.raw("identity"), "identity", "expected a name without '/' (a folder of <dir>/identities)", sc.identity);
+  // With security on, every file must be known: from `dir`, or each path given.
+  if (sc.enabled && sc.dir.empty()) {
+    for (const auto& [key, value] :
+         std::vector<std::pair<const char*, const std::string*>>{{"identity_ca", &sc.identity_ca},
+                                                                 {"permissions_ca", &sc.permissions_ca},
+                                                                 {"governance", &sc.governance},
+                                                                 {"permissions", &sc.permissions},
+                                                                 {"certificate", &sc.certificate},
+                                                                 {"private_key", &sc.private_key}})
+      if (value->empty())
+        sec.fail(sec_node ? sec_node : root["dds"], "dir",
+                 std::string("expected the folder made by scripts/make_security.sh when enabled is true (or every "
+                             "file path; '") + key + "' is missing)",
+                 "");
+  }
   dds.finish();
 
   Section co(top.raw("coordinator"), file, "coordinator");
@@ -462,6 +492,18 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "server" << YAML::Value << c.dds.server;
   e << YAML::Key << "profiles_file" << YAML::Value << c.dds.profiles_file;
   e << YAML::Key << "test_drop_percent" << YAML::Value << c.dds.test_drop_percent;
+  const SecurityConfig& sc = c.dds.security;
+  e << YAML::Key << "security" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "enabled" << YAML::Value << sc.enabled;
+  e << YAML::Key << "dir" << YAML::Value << sc.dir;
+  e << YAML::Key << "identity" << YAML::Value << sc.identity;
+  e << YAML::Key << "identity_ca" << YAML::Value << sc.identity_ca;
+  e << YAML::Key << "permissions_ca" << YAML::Value << sc.permissions_ca;
+  e << YAML::Key << "governance" << YAML::Value << sc.governance;
+  e << YAML::Key << "permissions" << YAML::Value << sc.permissions;
+  e << YAML::Key << "certificate" << YAML::Value << sc.certificate;
+  e << YAML::Key << "private_key" << YAML::Value << sc.private_key;
+  e << YAML::EndMap;
   e << YAML::EndMap;
   e << YAML::Key << "coordinator" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "decision_deadline_ms" << YAML::Value << c.coordinator.decision_deadline_ms;

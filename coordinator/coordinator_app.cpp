@@ -82,7 +82,8 @@ struct CoordinatorApp::Impl {
   }
 
   void setup() {
-    participant = std::make_unique<dds::Participant>(cfg.dds, "firl-coordinator");
+    participant = std::make_unique<dds::Participant>(cfg.dds, "firl-coordinator", "coordinator");
+    log("joined domain " + std::to_string(participant->domain()) + " (" + participant->describe() + ")");
     control = std::make_unique<dds::Writer<Control>>(*participant);
     graph = std::make_unique<dds::Writer<GraphStep>>(*participant);
     status_out = std::make_unique<dds::Writer<Status>>(*participant);
@@ -215,8 +216,14 @@ struct CoordinatorApp::Impl {
       inproc_version = w.version;
       return;
     }
-    weights_out = std::make_unique<dds::Writer<WeightsMsg>>(*participant);
-    weights_out->write(policy::to_message(w));
+    // With DDS-Security only the learner may publish weights: the agents load the file themselves
+    // (firl launch gives it to them) and the coordinator checks that they run its version.
+    if (cfg.dds.security.enabled) {
+      log("DDS-Security: the agents load " + opt.policy_file + " themselves (only the learner may publish weights)");
+    } else {
+      weights_out = std::make_unique<dds::Writer<WeightsMsg>>(*participant);
+      weights_out->write(policy::to_message(w));
+    }
     const auto t0 = Clock::now();
     while (!stopping) {
       poll_status();
@@ -226,7 +233,10 @@ struct CoordinatorApp::Impl {
       if (ready >= n()) break;
       if (seconds_since(t0) > cfg.coordinator.discovery_timeout_s)
         throw std::runtime_error("only " + std::to_string(ready) + " of " + std::to_string(n()) +
-                                 " agents loaded policy version " + std::to_string(w.version) + " in time");
+                                 " agents loaded policy version " + std::to_string(w.version) + " in time" +
+                                 (cfg.dds.security.enabled ? " (with DDS-Security, start them with --policy " +
+                                                                 opt.policy_file + ")"
+                                                           : std::string()));
       signal.wait_for(std::chrono::milliseconds(100));
     }
     log("all agents run policy version " + std::to_string(w.version));

@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> scenarios;
   bool inproc = false, no_learner = false, quiet = false;
   int64_t episodes = -1, seed = -1, first_episode = 0, domain = -1;
-  std::string agent_policy;
+  std::string agent_policy, identity;
   cli.add_option("--config", config_path, "YAML config (defaults: the case study)")->check(CLI::ExistingFile);
   cli.add_option("--scenario", scenarios, "YAML files overlaid on the config, in order")->check(CLI::ExistingFile);
   cli.add_option("--mode", mode, "train: epsilon schedule and graph steps for the learner; eval: greedy")
@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   cli.add_flag("--quiet", quiet, "no per-episode lines");
   bool trace = false;
   cli.add_flag("--trace", trace, "write OUT/trace.csv: every agent's position, field, action and reward per round");
+  cli.add_option("--identity", identity, "DDS-Security identity (default: coordinator)");
   CLI11_PARSE(cli, argc, argv);
 
   firl::coordinator::CoordinatorApp* app_ptr = nullptr;
@@ -51,6 +52,7 @@ int main(int argc, char** argv) {
     if (episodes > 0) opt.config.episode.episodes = static_cast<uint32_t>(episodes);
     if (seed >= 0) opt.config.seed = static_cast<uint64_t>(seed);
     if (domain >= 0) opt.config.dds.domain = static_cast<uint32_t>(domain);
+    if (!identity.empty()) opt.config.dds.security.identity = identity;
     if (inproc) opt.config.coordinator.inproc = true;
     if (!agent_policy.empty())
       opt.config.agent.policy = agent_policy == "learned" ? firl::config::PolicyKind::kLearned

@@ -1,5 +1,7 @@
 #include "dds/participant.hpp"
 
+#include "dds/security.hpp"
+
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -161,7 +163,7 @@ void use_lossy_transport(fdds::DomainParticipantQos& qos, uint32_t percent) {
 
 }  // namespace
 
-Participant::Participant(const config::DdsConfig& cfg, const std::string& name) {
+Participant::Participant(const config::DdsConfig& cfg, const std::string& name, const std::string& identity) {
   domain_ = effective_domain(cfg);
   const std::string xml = profiles_path(cfg);
   auto* factory = fdds::DomainParticipantFactory::get_instance();
@@ -182,11 +184,20 @@ Participant::Participant(const config::DdsConfig& cfg, const std::string& name) 
   }
   if (cfg.profile == config::Profile::kDiscoveryServer) set_discovery_server(qos, cfg.server);
   if (cfg.test_drop_percent > 0) use_lossy_transport(qos, cfg.test_drop_percent);
+  // DDS-Security: the files are checked here, so that a bad one is named (Fast DDS only fails).
+  if (cfg.security.enabled) {
+    const SecurityFiles files = security_files(cfg.security, security_identity(cfg.security, identity));
+    subject_ = check_security_files(files);
+    identity_ = files.identity.empty() ? subject_ : files.identity;
+    for (const auto& [key, value] : security_properties(files)) qos.properties().properties().emplace_back(key, value);
+  }
   qos.name(name);
   participant_ = factory->create_participant(domain_, qos);
   if (participant_ == nullptr)
     throw DdsError("cannot create DDS participant '" + name + "' on domain " + std::to_string(domain_) +
-                   " with profile '" + profile_name_ + "'");
+                   " with profile '" + profile_name_ + "'" +
+                   (identity_.empty() ? std::string()
+                                      : " and DDS-Security as '" + identity_ + "' (Fast DDS's log above says why)"));
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
@@ -194,6 +205,12 @@ Participant::Participant(const config::DdsConfig& cfg, const std::string& name) 
     factory->delete_participant(participant_);
     throw DdsError("cannot create DDS publisher/subscriber for participant '" + name + "'");
   }
+}
+
+std::string Participant::describe() const {
+  std::string s = "profile " + profile_name_;
+  if (!identity_.empty()) s += ", DDS-Security as " + identity_ + " (" + subject_ + ")";
+  return s;
 }
 
 Participant::~Participant() {

@@ -62,8 +62,11 @@ class Signal {
 
 class Participant {
  public:
-  // Joins the domain with the configured profile. `name` shows in discovery tools.
-  Participant(const config::DdsConfig& cfg, const std::string& name);
+  // Joins the domain with the configured profile. `name` shows in discovery tools. With
+  // cfg.security.enabled, the participant authenticates as the identity security_identity()
+  // picks (`identity` is the role's default: "coordinator", "agent-3", ...) and its files are
+  // checked first; a missing or bad file is a DdsError naming it.
+  Participant(const config::DdsConfig& cfg, const std::string& name, const std::string& identity = "");
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -73,6 +76,10 @@ class Participant {
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   uint32_t domain() const { return domain_; }
   const std::string& profile_name() const { return profile_name_; }
+  // The DDS-Security identity it authenticates as; empty when security is off.
+  const std::string& identity() const { return identity_; }
+  // "profile local", or "profile local, DDS-Security as agent-3 (CN=agent-3,O=firl)", for logs.
+  std::string describe() const;
 
   // A publisher / subscriber of its own in one DDS partition (`topic` only names it in errors).
   // Throws DdsError; the caller deletes it with get()->delete_publisher / delete_subscriber.
@@ -88,6 +95,8 @@ class Participant {
   std::mutex mu_;
   uint32_t domain_ = 0;
   std::string profile_name_;
+  std::string identity_;
+  std::string subject_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

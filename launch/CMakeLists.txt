@@ -9,7 +9,7 @@ target_link_libraries(firl_report PUBLIC firl_protocol PRIVATE nlohmann_json::nl
 add_executable(firl firl_main.cpp)
 target_link_libraries(firl PRIVATE firl_process firl_report firl_config firl_policy CLI11::CLI11)
 target_compile_definitions(firl PRIVATE FIRL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-target_link_libraries(firl PRIVATE firl_recorder firl_viewer)
+target_link_libraries(firl PRIVATE firl_recorder firl_viewer firl_dds)
 install(TARGETS firl RUNTIME DESTINATION bin)
 install(FILES firl.yaml DESTINATION share/firl/launch)
 install(DIRECTORY scenarios DESTINATION share/firl/launch)

@@ -17,6 +17,7 @@
 #include <set>
 
 #include "config/config.hpp"
+#include "dds/security.hpp"
 #include "launch/process.hpp"
 #include "launch/report.hpp"
 #include "launch/signals.hpp"
@@ -40,8 +41,17 @@ std::string share_dir() {
   return FIRL_SOURCE_DIR;
 }
 
+// The DDS-Security paths made absolute, so that the run folder's config.yaml works from anywhere.
+void absolute_security_paths(config::SecurityConfig& s) {
+  for (std::string* p : {&s.dir, &s.identity_ca, &s.permissions_ca, &s.governance, &s.permissions, &s.certificate,
+                         &s.private_key})
+    if (!p->empty()) *p = fs::absolute(*p).lexically_normal().string();
+}
+
 config::Config load_config(const std::string& path) {
-  return config::load_file(path.empty() ? share_dir() + "/launch/firl.yaml" : path);
+  config::Config cfg = config::load_file(path.empty() ? share_dir() + "/launch/firl.yaml" : path);
+  absolute_security_paths(cfg.dds.security);
+  return cfg;
 }
 
 std::string resolve_scenario(const std::string& s) {
@@ -148,7 +158,25 @@ launch::SwarmPlan plan_for(const config::Config& cfg, const std::string& dir, bo
   plan.agent_processes = agent_processes;
   plan.num_agents = cfg.world.num_agents();
   plan.max_restarts = cfg.launch.max_restarts;
+  plan.security = cfg.dds.security.enabled;
   return plan;
+}
+
+// With DDS-Security, the files of every identity the swarm needs are checked before anything
+// starts (a child that cannot authenticate would only fail, restart and fail again).
+void check_identities(const config::Config& cfg, const launch::SwarmPlan& plan) {
+  if (!plan.security) return;
+  const config::SecurityConfig& sec = cfg.dds.security;
+  if (!sec.certificate.empty() || !sec.private_key.empty())
+    throw std::runtime_error("dds.security.certificate and private_key name the files of one process, but this "
+                             "swarm starts several: leave them empty (each process uses dds.security.dir/identities/"
+                             "<its identity>/)");
+  std::vector<std::string> names = {"coordinator"};
+  if (plan.train) names.push_back("learner");
+  if (!plan.record_file.empty()) names.push_back("recorder");
+  for (uint32_t i = 0; plan.agent_processes && i < plan.num_agents; ++i) names.push_back("agent-" + std::to_string(i));
+  for (const auto& name : names) dds::check_security_files(dds::security_files(sec, name));
+  std::fprintf(stderr, "[firl] DDS-Security on: %zu identities checked in %s\n", names.size(), sec.dir.c_str());
 }
 
 // Pictures of chosen rounds of one episode and a GIF of it, from RUN/trace.csv (firl pictures).
@@ -161,7 +189,8 @@ void draw_pictures(const std::string& run_dir, uint32_t episode, const std::stri
     std::fprintf(stderr, "[firl] pictures of %s failed\n", run_dir.c_str());
 }
 
-int supervise(launch::SwarmPlan plan, Progress* progress) {
+int supervise(const config::Config& cfg, launch::SwarmPlan plan, Progress* progress) {
+  check_identities(cfg, plan);
   launch::Supervisor sup(std::move(plan));
   g_supervisor = &sup;
   if (g_stop) sup.stop();
@@ -190,7 +219,7 @@ int cmd_launch(const std::string& file, const std::string& out_override) {
                plan.agent_processes ? "processes" : "in-process code",
                getenv("FIRL_DOMAIN") ? getenv("FIRL_DOMAIN") : std::to_string(cfg.dds.domain).c_str(), out.c_str());
   Progress progress(out + "/episodes.csv", cfg.episode.episodes, "episodes");
-  const int rc = supervise(plan, &progress);
+  const int rc = supervise(cfg, plan, &progress);
   std::fprintf(stderr, "[firl] launch %s (exit %d); run folder %s\n", rc == 0 ? "finished" : "failed", rc, out.c_str());
   return rc;
 }
@@ -228,7 +257,7 @@ int cmd_train(const std::string& config_path, const std::string& out, const std:
                  out.c_str());
     const auto t0 = std::chrono::steady_clock::now();
     Progress progress(out + "/episodes.csv", cfg.episode.episodes, "train", 0);
-    const int rc = supervise(plan, &progress);
+    const int rc = supervise(cfg, plan, &progress);
     if (rc != 0) {
       std::fprintf(stderr, "[firl] training failed (exit %d); logs in %s/logs\n", rc, out.c_str());
       return rc;
@@ -302,7 +331,7 @@ int cmd_eval(const std::vector<std::string>& policies, const std::vector<std::st
       plan.coordinator_args = {"--quiet", "--first-episode", std::to_string(first_episode)};
       if (!pictures.empty()) plan.coordinator_args.push_back("--trace");
       Progress progress(dir + "/episodes.csv", runs, p.label + " " + sc_name);
-      const int rc = supervise(plan, &progress);
+      const int rc = supervise(cfg, plan, &progress);
       if (rc != 0) {
         std::fprintf(stderr, "[firl] evaluation of %s on %s failed (exit %d); logs in %s/logs\n", p.label.c_str(),
                      sc_name.c_str(), rc, dir.c_str());

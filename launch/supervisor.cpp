@@ -33,10 +33,18 @@ Supervisor::Supervisor(SwarmPlan plan) : plan_(std::move(plan)) {
 
 int Supervisor::run(const std::function<void()>& tick) {
   const std::string cfg = plan_.config_file;
+  // With DDS-Security, a child's identity: `--identity NAME` on its command line.
+  auto identity = [&](std::vector<std::string> a, const std::string& name) {
+    if (plan_.security) {
+      a.push_back("--identity");
+      a.push_back(name);
+    }
+    return a;
+  };
   auto learner_argv = [&](bool resume) {
     std::vector<std::string> a = {plan_.bin_dir + "/firl-learner", "--config", cfg, "--out", plan_.out_dir};
     if (resume) a.push_back("--resume");
-    return a;
+    return identity(a, "learner");
   };
   auto agent_argv = [&](uint32_t id) {
     std::vector<std::string> a = {plan_.bin_dir + "/firl-agent", "--config", cfg, "--id", std::to_string(id)};
@@ -44,7 +52,12 @@ int Supervisor::run(const std::function<void()>& tick) {
       a.push_back("--agent-policy");
       a.push_back(plan_.agent_policy);
     }
-    return a;
+    // Only the learner may publish weights under DDS-Security: agents read an eval policy themselves.
+    if (plan_.security && !plan_.policy.empty()) {
+      a.push_back("--policy");
+      a.push_back(plan_.policy);
+    }
+    return identity(a, "agent-" + std::to_string(id));
   };
   std::map<std::string, std::string> learner_env = plan_.env;
   if (!learner_env.count("OPENBLAS_NUM_THREADS")) learner_env["OPENBLAS_NUM_THREADS"] = "2";  // fastest here (bench/)
@@ -54,7 +67,7 @@ int Supervisor::run(const std::function<void()>& tick) {
   std::unique_ptr<Child> recorder;
   if (!plan_.record_file.empty()) {
     recorder = std::make_unique<Child>(
-        std::vector<std::string>{plan_.bin_dir + "/firl", "record", "--config", cfg, "--out", plan_.record_file},
+        identity({plan_.bin_dir + "/firl", "record", "--config", cfg, "--out", plan_.record_file}, "recorder"),
         plan_.env, log_dir_ + "/record.log", "recorder");
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
@@ -84,6 +97,7 @@ int Supervisor::run(const std::function<void()>& tick) {
     ca.push_back(plan_.agent_policy);
   }
   ca.insert(ca.end(), plan_.coordinator_args.begin(), plan_.coordinator_args.end());
+  ca = identity(ca, "coordinator");
   Child coordinator(ca, plan_.env, log_dir_ + "/coordinator.log", "coordinator");
 
   int rc = 0;

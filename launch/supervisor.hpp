@@ -3,6 +3,8 @@
 // the run folder. An agent that crashes is restarted with back-off and rejoins; a crashed learner
 // restarts from its checkpoint. stop() (Ctrl-C, SIGTERM) stops every child; run() returns
 // non-zero if something failed. Children are tracked and stopped by pid, never by name.
+// With DDS-Security every child authenticates as its own identity: coordinator, learner,
+// agent-<id>, recorder (the folders of scripts/make_security.sh).
 #pragma once
 
 #include <atomic>
@@ -27,6 +29,9 @@ struct SwarmPlan {
   bool resume = false;                    // the learner resumes from its checkpoint
   std::string record_file;                // non-empty: `firl record --out` this file for the whole run
   std::map<std::string, std::string> env; // extra environment for every child
+  bool security = false;                  // DDS-Security: each child gets its identity (--identity), and
+                                          // in eval the agents get the policy file (only the learner
+                                          // may publish weights)
 };
 
 class Supervisor {

@@ -81,7 +81,8 @@ struct LearnerNode::Impl {
       log("resumed from " + ckpt_path() + ": " + std::to_string(trainer->updates()) + " updates, episode " +
           std::to_string(trainer->episode()) + ", weights version " + std::to_string(trainer->version()));
     }
-    participant = std::make_unique<dds::Participant>(cfg.dds, "firl-learner");
+    participant = std::make_unique<dds::Participant>(cfg.dds, "firl-learner", "learner");
+    log("joined domain " + std::to_string(participant->domain()) + " (" + participant->describe() + ")");
     steps_in = std::make_unique<dds::Reader<GraphStep>>(*participant, &signal);
     control_in = std::make_unique<dds::Reader<Control>>(*participant, &signal);
     weights_out = std::make_unique<dds::Writer<WeightsMsg>>(*participant);

@@ -11,7 +11,7 @@
 
 int main(int argc, char** argv) {
   CLI::App cli{"firl-learner: DQN over graph transitions (libtorch), weights to the swarm"};
-  std::string config_path, out = "runs/learner", method, init_policy;
+  std::string config_path, out = "runs/learner", method, init_policy, identity;
   bool resume = false;
   int64_t seed = -1, domain = -1;
   cli.add_option("--config", config_path, "YAML config (defaults: the case study)")->check(CLI::ExistingFile);
@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   cli.add_option("--init-policy", init_policy, "start from this safetensors policy")->check(CLI::ExistingFile);
   cli.add_option("--seed", seed, "override the config's seed")->check(CLI::NonNegativeNumber);
   cli.add_option("--domain", domain, "DDS domain id (FIRL_DOMAIN overrides)")->check(CLI::Range(0, 232));
+  cli.add_option("--identity", identity, "DDS-Security identity (default: learner)");
   CLI11_PARSE(cli, argc, argv);
 
   std::atomic<firl::learner::LearnerNode*> node_ptr{nullptr};
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
     if (!method.empty()) opt.config.method = firl::config::parse_method(method);
     if (seed >= 0) opt.config.seed = static_cast<uint64_t>(seed);
     if (domain >= 0) opt.config.dds.domain = static_cast<uint32_t>(domain);
+    if (!identity.empty()) opt.config.dds.security.identity = identity;
     opt.out_dir = out;
     opt.resume = resume;
     opt.init_policy = init_policy;

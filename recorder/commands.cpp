@@ -26,9 +26,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-config::Config load_config(const std::string& path, int64_t domain) {
+config::Config load_config(const std::string& path, int64_t domain, const std::string& identity) {
   config::Config cfg = path.empty() ? config::Config{} : config::load_file(path);
   if (domain >= 0) cfg.dds.domain = static_cast<uint32_t>(domain);
+  if (!identity.empty()) cfg.dds.security.identity = identity;
   return cfg;
 }
 
@@ -55,7 +56,7 @@ struct StopFlag {
 
 int record_main(int argc, char** argv) {
   CLI::App cli{"firl record: record the swarm's DDS topics into an MCAP file"};
-  std::string out, config_path, compression = "zstd";
+  std::string out, config_path, compression = "zstd", identity;
   std::vector<std::string> topics;
   int64_t domain = -1;
   double duration = 0.0, chunk_seconds = 1.0;
@@ -74,6 +75,7 @@ int record_main(int argc, char** argv) {
   cli.add_option("--chunk-seconds", chunk_seconds, "close a chunk when its first message is this old")
       ->capture_default_str();
   cli.add_flag("--quiet", quiet, "no progress lines");
+  cli.add_option("--identity", identity, "DDS-Security identity (default: recorder)");
 
   // Static: the signal watcher thread outlives this function.
   static std::atomic<Recorder*> app{nullptr};
@@ -86,7 +88,7 @@ int record_main(int argc, char** argv) {
   CLI11_PARSE(cli, argc, argv);
   try {
     RecorderOptions opt;
-    opt.config = load_config(config_path, domain);
+    opt.config = load_config(config_path, domain, identity);
     opt.out = out;
     opt.topics = topics;
     opt.duration_s = duration;
@@ -116,7 +118,7 @@ int record_main(int argc, char** argv) {
 
 int replay_main(int argc, char** argv) {
   CLI::App cli{"firl replay: republish an MCAP recording on DDS with its original timing"};
-  std::string file, config_path;
+  std::string file, config_path, identity;
   std::vector<std::string> topics;
   double rate = 1.0, start_s = 0.0, wait_timeout = 10.0, discovery_s = 1.0;
   bool loop = false, quiet = false;
@@ -138,12 +140,14 @@ int replay_main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   cli.add_option("--wait-timeout", wait_timeout, "give up waiting for readers after S seconds")->capture_default_str();
   cli.add_flag("--quiet", quiet, "no progress");
+  cli.add_option("--identity", identity,
+                 "DDS-Security identity (default: replay; it needs a grant to publish what it replays)");
 
   static StopFlag stop;  // static: the signal watcher thread outlives this function
   launch::on_termination([] { stop.set(); });
   CLI11_PARSE(cli, argc, argv);
   try {
-    const config::Config cfg = load_config(config_path, domain);
+    const config::Config cfg = load_config(config_path, domain, identity);
     McapReader rec = McapReader::open(file, ReadMode::kRecover);
     if (!rec.complete())
       std::fprintf(stderr, "firl replay: %s is incomplete (%s); replaying its %zu readable messages\n", file.c_str(),
@@ -165,7 +169,7 @@ int replay_main(int argc, char** argv) {
     }
 
     // One writer per (topic, partition); perceptions go to their agent's partition.
-    firl::dds::Participant participant(cfg.dds, "firl-replay");
+    firl::dds::Participant participant(cfg.dds, "firl-replay", "replay");
     std::map<std::pair<uint16_t, std::string>, std::unique_ptr<RawWriter>> writers;
     std::vector<RawWriter*> target(msgs.size(), nullptr);
     size_t skipped = 0;
@@ -286,7 +290,7 @@ int rederive_main(int argc, char** argv) {
   cli.add_flag("--quiet", quiet, "only the summary line");
   CLI11_PARSE(cli, argc, argv);
   try {
-    config::Config cfg = load_config(config_path, -1);
+    config::Config cfg = load_config(config_path, -1, "");
     if (!agent_policy.empty())
       cfg.agent.policy = agent_policy == "learned"  ? config::PolicyKind::kLearned
                          : agent_policy == "random" ? config::PolicyKind::kRandom

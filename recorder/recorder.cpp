@@ -49,7 +49,7 @@ void Recorder::stop() {
 int Recorder::run() {
   using Clock = std::chrono::steady_clock;
   McapWriter writer(opt_.out, opt_.writer);
-  firl::dds::Participant participant(opt_.config.dds, "firl-record");
+  firl::dds::Participant participant(opt_.config.dds, "firl-record", "recorder");
 
   // One schema per message type (the whole IDL, as omgidl wants the dependencies too), one
   // channel per topic.

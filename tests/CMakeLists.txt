@@ -25,7 +25,7 @@ function(firl_integration_test name)
 endfunction()
 
 # One file per component, each owned with its component.
-foreach(part config dds policy agent world learner launch recorder viewer)
+foreach(part config dds policy agent world learner launch recorder viewer security)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${part}.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/unit/${part}.cmake)
   endif()

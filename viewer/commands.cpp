@@ -23,7 +23,7 @@ namespace firl::viewer {
 int view_main(int argc, char** argv) {
   CLI::App cli{"firl view: the swarm live in the browser (a local page fed by the swarm's DDS topics)"};
   cli.name(argc > 0 ? argv[0] : "firl view");
-  std::string config_path, bind_addr = "127.0.0.1", port_file;
+  std::string config_path, bind_addr = "127.0.0.1", port_file, identity;
   std::vector<std::string> scenarios;
   int64_t domain = -1, seed = -1;
   int port = 8080;
@@ -36,6 +36,7 @@ int view_main(int argc, char** argv) {
   cli.add_option("--seed", seed, "the run's seed until an episode-start control says it")
       ->check(CLI::NonNegativeNumber);
   cli.add_option("--port-file", port_file, "write the bound port to this file once listening");
+  cli.add_option("--identity", identity, "DDS-Security identity (default: viewer)");
   CLI11_PARSE(cli, argc, argv);
 
   std::atomic<bool> stop{false};
@@ -51,9 +52,10 @@ int view_main(int argc, char** argv) {
     for (const auto& s : scenarios) config::overlay_file(cfg, s);
     if (domain >= 0) cfg.dds.domain = static_cast<uint32_t>(domain);
     if (seed >= 0) cfg.seed = static_cast<uint64_t>(seed);
+    if (!identity.empty()) cfg.dds.security.identity = identity;
     ViewState state(cfg);
 
-    dds::Participant participant(cfg.dds, "firl-view");
+    dds::Participant participant(cfg.dds, "firl-view", "viewer");
     dds::Reader<Export> exports(participant, nullptr, [&](Export&& m) { state.on_export(m); });
     dds::Reader<Decision> decisions(participant, nullptr, [&](Decision&& m) { state.on_decision(m); });
     dds::Reader<GraphStep> graph(participant, nullptr, [&](GraphStep&& m) { state.on_graph_step(m); });

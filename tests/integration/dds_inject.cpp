@@ -22,12 +22,25 @@
 //   dds_inject wait-learner E R [TIMEOUT_S]
 //       Exits 0 as soon as the learner's Status says it trained on (episode E, round >= R) or any
 //       later episode (prints "learner at episode E round R"), 1 on timeout.
+//   dds_inject watch SECONDS
+//       Prints every agent Status it hears, "status id=I version=V rejected=R", for SECONDS.
+//   dds_inject intrude VERSION SECONDS
+//       Tries to reach the agents: creates a weights and an export writer (prints "writer TOPIC
+//       created", or "writer TOPIC refused: WHY" when DDS-Security's permissions forbid it),
+//       and every 200 ms for SECONDS publishes valid weights of VERSION, weights of VERSION+1
+//       with a wrong checksum, and exports with NaN features claiming ids 0..3 (agents count the
+//       last two as rejected). Ends with "matched weights=M export=E" (the most readers matched
+//       at once) and "sent weights=W export=E". Exits 0.
+//
+// The participant uses the dds section of the config in FIRL_INJECT_CONFIG when set (DDS-Security
+// among it, as the identity in FIRL_IDENTITY), else the local profile without security.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <map>
+#include <memory>
 #include <random>
 #include <set>
 #include <string>
@@ -35,6 +48,7 @@
 #include <vector>
 
 #include "policy_fixture.hpp"
+#include "config/config.hpp"
 #include "dds/endpoint.hpp"
 #include "policy/policy_weights.hpp"
 
@@ -57,6 +71,7 @@ void say(const std::string& s) {
 policy::Weights random_weights(uint32_t version, uint32_t seed) { return firl::testing::random_weights(version, seed, 0.2f); }
 
 config::DdsConfig dds_config() {
+  if (const char* file = std::getenv("FIRL_INJECT_CONFIG"); file && *file) return config::load_file(file).dds;
   config::DdsConfig cfg;
   cfg.profile = config::Profile::kLocal;  // shared memory + UDP on 127.0.0.1; domain from FIRL_DOMAIN
   return cfg;
@@ -281,6 +296,73 @@ int wait_learner(uint32_t episode, uint32_t round, double timeout_s) {
   return 1;
 }
 
+int watch(double seconds) {
+  firl::dds::Participant p(dds_config(), "dds_inject");
+  say("watching (" + p.describe() + ")");
+  firl::dds::Signal signal;
+  firl::dds::Reader<Status> status_in(p, &signal);
+  const auto t0 = Clock::now();
+  while (seconds_since(t0) < seconds) {
+    signal.wait_for(std::chrono::milliseconds(100));
+    std::vector<Status> ss;
+    status_in.take(ss);
+    for (const auto& s : ss)
+      if (s.role == Role::kAgent && s.id != 0xFFFFFFFFu)
+        say("status id=" + std::to_string(s.id) + " version=" + std::to_string(s.policy_version) +
+            " rejected=" + std::to_string(s.rejected));
+  }
+  return 0;
+}
+
+// A writer of topic M, or none when DDS (its security permissions) refuses to create one.
+template <class M>
+std::unique_ptr<firl::dds::Writer<M>> try_writer(firl::dds::Participant& p) {
+  const std::string topic = firl::dds::TopicTraits<M>::kName;
+  try {
+    auto w = std::make_unique<firl::dds::Writer<M>>(p);
+    say("writer " + topic + " created");
+    return w;
+  } catch (const firl::dds::DdsError& e) {
+    say("writer " + topic + " refused: " + e.what());
+    return nullptr;
+  }
+}
+
+int intrude(uint32_t version, double seconds) {
+  firl::dds::Participant p(dds_config(), "dds_inject");
+  say("intruding (" + p.describe() + ")");
+  auto weights_out = try_writer<WeightsMsg>(p);
+  auto export_out = try_writer<Export>(p);
+  uint64_t sent_weights = 0, sent_exports = 0;
+  int matched_weights = 0, matched_exports = 0;
+  const WeightsMsg good = policy::to_message(random_weights(version, 5));
+  WeightsMsg bad = policy::to_message(random_weights(version + 1, 6));
+  bad.checksum ^= 0x5a5a5a5au;
+  const auto t0 = Clock::now();
+  while (seconds_since(t0) < seconds) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    // Both each time (the writer keeps only its last sample for readers that match late).
+    if (weights_out) {
+      if (weights_out->write(good)) ++sent_weights;
+      if (weights_out->write(bad)) ++sent_weights;
+      matched_weights = std::max(matched_weights, weights_out->matched());
+    }
+    if (export_out) {
+      for (uint32_t id = 0; id < 4; ++id) {
+        Export e;
+        e.agent_id = id;
+        e.features = {std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.5f};
+        if (export_out->write(e)) ++sent_exports;
+      }
+      matched_exports = std::max(matched_exports, export_out->matched());
+    }
+  }
+  say("matched weights=" + std::to_string(matched_weights) + " export=" + std::to_string(matched_exports));
+  say("sent weights=" + std::to_string(sent_weights) + " export=" + std::to_string(sent_exports));
+  if (weights_out) weights_out->wait_acked(2.0);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -296,12 +378,14 @@ int main(int argc, char** argv) {
     if (mode == "wait-learner" && (argc == 4 || argc == 5))
       return wait_learner(static_cast<uint32_t>(std::atoi(argv[2])), static_cast<uint32_t>(std::atoi(argv[3])),
                           argc == 5 ? std::atof(argv[4]) : 60.0);
+    if (mode == "watch" && argc == 3) return watch(std::atof(argv[2]));
+    if (mode == "intrude" && argc == 4) return intrude(static_cast<uint32_t>(std::atoi(argv[2])), std::atof(argv[3]));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "dds_inject: %s\n", e.what());
     return 1;
   }
   std::fprintf(stderr,
                "usage: dds_inject attack N [TIMEOUT_S] | weights VERSION N [TIMEOUT_S] | wait-round R [TIMEOUT_S] | "
-               "wait-learner E R [TIMEOUT_S]\n");
+               "wait-learner E R [TIMEOUT_S] | watch SECONDS | intrude VERSION SECONDS\n");
   return 2;
 }

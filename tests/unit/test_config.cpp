@@ -111,3 +111,31 @@ TEST(Config, YamlRoundTripKeepsEveryValue) {
   ASSERT_EQ(d.world.phenomena[0].center_uniform.size(), 2u);
   ASSERT_EQ(d.dds.interfaces.size(), 1u);
 }
+
+TEST(Config, SecuritySectionIsReadAndValidated) {
+  Config off = load_string("");
+  EXPECT_FALSE(off.dds.security.enabled);
+  Config c = load_string("dds:\n  security:\n    enabled: true\n    dir: /etc/firl/pki\n    identity: agent-3\n");
+  EXPECT_TRUE(c.dds.security.enabled);
+  EXPECT_EQ(c.dds.security.dir, "/etc/firl/pki");
+  EXPECT_EQ(c.dds.security.identity, "agent-3");
+  Config d = load_string(to_yaml(c));
+  EXPECT_EQ(to_yaml(c), to_yaml(d));
+  EXPECT_TRUE(d.dds.security.enabled);
+  EXPECT_EQ(d.dds.security.identity, "agent-3");
+
+  std::string e = error_of("dds:\n  security:\n    enabled: true\n    certfile: a.pem\n");
+  EXPECT_NE(e.find("t.yaml:4: key 'certfile': unknown key in 'dds.security'"), std::string::npos) << e;
+  e = error_of("dds:\n  security:\n    enabled: maybe\n");
+  EXPECT_NE(e.find("t.yaml:3: key 'enabled': expected true or false, got 'maybe'"), std::string::npos) << e;
+  e = error_of("dds:\n  security:\n    enabled: true\n");
+  EXPECT_NE(e.find("key 'dir': expected the folder made by scripts/make_security.sh"), std::string::npos) << e;
+  e = error_of("dds:\n  security: on\n");
+  EXPECT_NE(e.find("t.yaml:2: key 'dds.security': expected a mapping"), std::string::npos) << e;
+  e = error_of("dds:\n  security:\n    dir: pki\n    identity: ../coordinator\n");
+  EXPECT_NE(e.find("t.yaml:4: key 'identity': expected a name without '/'"), std::string::npos) << e;
+  // Every path given: no folder needed.
+  Config p = load_string("dds:\n  security:\n    enabled: true\n    identity_ca: a\n    permissions_ca: b\n"
+                         "    governance: c\n    permissions: d\n    certificate: e\n    private_key: f\n");
+  EXPECT_EQ(p.dds.security.private_key, "f");
+}

@@ -1,0 +1,313 @@
+// DDS-Security (dds.security), on domains 171..174 of its own. Each test makes a fresh PKI with
+// scripts/make_security.sh in its run folder (and, with tests/integration/make_rogue_security.sh,
+// the files of participants that try to get around it). Agents run a policy file of version 7;
+// a watcher with the viewer's identity prints their Status (policy version, rejected count).
+//   (a) Participants without a valid certificate (no security at all; a certificate with the
+//       learner's subject signed by another CA) publish weights and malformed exports: no agent
+//       matches them, the agents keep version 7 and count nothing rejected. Controls: an agent's
+//       identity reaches them with exports (rejections counted), the learner's with weights.
+//   (b) An authenticated participant without a grant for weights (an agent's identity, the
+//       viewer's) cannot create a weights writer; with a governance of its own that turns write
+//       access control off it creates one but no agent matches it. The agents keep version 7.
+//       Control: the learner's identity pushes a new version.
+//   (c) `firl launch` trains a secure swarm (coordinator, learner, 4 agents, recorder) with one
+//       command: train_episodes.csv has its rows, every agent got the learner's weights, the
+//       recorder (its own identity) recorded weights and perceptions.
+//   (d) Missing or bad files are errors that name the file, before anything joins the domain.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <regex>
+
+#include "harness.hpp"
+#include "policy_fixture.hpp"
+
+using namespace firl;
+using namespace firl::testing;
+using namespace std::chrono_literals;
+
+namespace {
+
+std::string write_file(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path;
+}
+
+// A fresh PKI for `agents` agents in DIR/pki, and the rogue files in DIR/rogue.
+void make_pki(const std::string& dir, int agents) {
+  const std::string cmd = source("scripts/make_security.sh") + " " + dir + "/pki " + std::to_string(agents) + " > " +
+                          dir + "/make_security.log 2>&1 && " + source("tests/integration/make_rogue_security.sh") +
+                          " " + dir + "/pki " + dir + "/rogue >> " + dir + "/make_security.log 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir + "/make_security.log");
+}
+
+// 4 agents on a 2x2 lattice, learned policy, DDS-Security on with `security` (YAML flow mapping body).
+std::string swarm_config(const std::string& path, const std::string& security) {
+  return write_file(path, "seed: 11\n"
+                          "world: {lattice_rows: 2, lattice_cols: 2}\n"
+                          "agent: {policy: learned}\n"
+                          "dds:\n  security: {enabled: true, " + security + "}\n");
+}
+
+struct AgentStatus {
+  uint32_t version = 0;
+  uint32_t rejected = 0;
+  size_t heard = 0;
+};
+
+// The newest "status id=I version=V rejected=R" of each agent in a watcher's log.
+std::map<uint32_t, AgentStatus> statuses(const std::string& log) {
+  std::map<uint32_t, AgentStatus> out;
+  static const std::regex line(R"(status id=(\d+) version=(\d+) rejected=(\d+))");
+  std::istringstream in(log);
+  for (std::string l; std::getline(in, l);) {
+    std::smatch m;
+    if (!std::regex_search(l, m, line)) continue;
+    AgentStatus& s = out[std::stoul(m[1])];
+    s.version = std::stoul(m[2]);
+    s.rejected = std::stoul(m[3]);
+    ++s.heard;
+  }
+  return out;
+}
+
+// Agents 0 and 1 with the policy file, and the watcher, on one test's domain.
+class SecureAgents {
+ public:
+  SecureAgents(const std::string& dir, const std::string& domain) : dir_(dir), env_{{"FIRL_DOMAIN", domain}} {
+    config_ = swarm_config(dir + "/swarm.yaml", "dir: " + dir + "/pki");
+    write_random_policy(dir + "/v7.safetensors", 7, 99);
+    for (uint32_t i = 0; i < 2; ++i)
+      agents_.emplace_back(std::vector<std::string>{bin("firl-agent"), "--config", config_, "--id", std::to_string(i),
+                                                    "--policy", dir + "/v7.safetensors"},
+                           env_, agent_log(i), "agent " + std::to_string(i));
+    Env wenv = env_;
+    wenv["FIRL_INJECT_CONFIG"] = config_;
+    wenv["FIRL_IDENTITY"] = "viewer";
+    watcher_ = launch::Child({tests_bin("dds_inject"), "watch", "300"}, wenv, dir + "/watch.log", "watcher");
+  }
+  ~SecureAgents() {
+    watcher_.stop(5s);
+    for (auto& a : agents_) a.stop(5s);
+  }
+
+  const std::string& config() const { return config_; }
+  std::string agent_log(uint32_t i) const { return dir_ + "/agent_" + std::to_string(i) + ".log"; }
+  std::map<uint32_t, AgentStatus> now() const { return statuses(slurp(dir_ + "/watch.log")); }
+
+  // True once the watcher heard both agents run `version` with at least `rejected` rejections.
+  bool reached(uint32_t version, uint32_t rejected) const {
+    const auto s = now();
+    return s.count(0) && s.count(1) && s.at(0).version == version && s.at(1).version == version &&
+           s.at(0).rejected >= rejected && s.at(1).rejected >= rejected;
+  }
+
+  // Runs `dds_inject intrude VERSION 5` as the participant `config` (empty: plain DDS) and
+  // `identity` make it; returns its output.
+  std::string intrude(const std::string& name, const std::string& config, const std::string& identity,
+                      uint32_t version) {
+    Env e = env_;
+    if (!config.empty()) e["FIRL_INJECT_CONFIG"] = config;
+    if (!identity.empty()) e["FIRL_IDENTITY"] = identity;
+    const std::string log = dir_ + "/intrude_" + name + ".log";
+    launch::Child c({tests_bin("dds_inject"), "intrude", std::to_string(version), "5"}, e, log, "intruder " + name);
+    EXPECT_TRUE(c.wait(40s)) << name;
+    EXPECT_EQ(c.status(), 0) << name << ": " << slurp(log);
+    return slurp(log);
+  }
+
+ private:
+  std::string dir_;
+  Env env_;
+  std::string config_;
+  std::vector<launch::Child> agents_;
+  launch::Child watcher_;
+};
+
+bool has(const std::string& text, const std::string& needle) { return text.find(needle) != std::string::npos; }
+
+}  // namespace
+
+TEST(Security, ParticipantsWithoutAValidCertificateReachNoAgent) {
+  const std::string dir = run_dir("security_unauthenticated");
+  make_pki(dir, 4);
+  SecureAgents swarm(dir, "171");
+  // The authenticated path works: the viewer's identity hears both agents on version 7.
+  ASSERT_TRUE(eventually([&] { return swarm.reached(7, 0); }, 40s))
+      << slurp(dir + "/watch.log") << slurp(swarm.agent_log(0));
+
+  // No security at all, and a certificate of another CA that claims to be the learner.
+  const std::string plain = swarm.intrude("plain", "", "", 50);
+  const std::string foreign = swarm.intrude(
+      "foreign",
+      swarm_config(dir + "/foreign.yaml", "dir: " + dir + "/pki, identity_ca: " + dir + "/rogue/rogue_ca.pem, " +
+                                              "certificate: " + dir + "/rogue/foreign/cert.pem, private_key: " + dir +
+                                              "/rogue/foreign/key.pem"),
+      "", 60);
+  for (const std::string* out : {&plain, &foreign}) {
+    EXPECT_TRUE(has(*out, "writer firl/weights created")) << *out;
+    EXPECT_TRUE(has(*out, "matched weights=0 export=0")) << *out;
+  }
+  EXPECT_TRUE(has(foreign, "DDS-Security as CN=learner,O=firl")) << foreign;
+  EXPECT_TRUE(has(plain, "writer firl/export created")) << plain;
+
+  // Two heartbeats later: still version 7, nothing rejected (nothing arrived).
+  std::this_thread::sleep_for(2500ms);
+  const auto after = swarm.now();
+  for (uint32_t i = 0; i < 2; ++i) {
+    ASSERT_TRUE(after.count(i)) << slurp(dir + "/watch.log");
+    EXPECT_EQ(after.at(i).version, 7u) << "agent " << i;
+    EXPECT_EQ(after.at(i).rejected, 0u) << "agent " << i;
+    const std::string log = slurp(swarm.agent_log(i));
+    EXPECT_FALSE(has(log, "policy version 50")) << log;
+    EXPECT_FALSE(has(log, "policy version 60")) << log;
+  }
+
+  // Controls, so that the test can fail: the same tool with an agent's identity reaches the
+  // agents with its malformed exports, and with the learner's with its weights.
+  const std::string as_agent = swarm.intrude("agent2", swarm.config(), "agent-2", 70);
+  EXPECT_TRUE(has(as_agent, "matched weights=0 export=2")) << as_agent;
+  EXPECT_TRUE(eventually([&] { return swarm.reached(7, 1); }, 10s)) << slurp(dir + "/watch.log");
+  swarm.intrude("learner", swarm.config(), "learner", 80);
+  EXPECT_TRUE(eventually([&] { return swarm.reached(80, 1); }, 10s)) << slurp(dir + "/watch.log");
+}
+
+TEST(Security, AuthenticatedParticipantWithoutAWeightsGrantCannotPushWeights) {
+  const std::string dir = run_dir("security_no_grant");
+  make_pki(dir, 4);
+  SecureAgents swarm(dir, "172");
+  ASSERT_TRUE(eventually([&] { return swarm.reached(7, 0); }, 40s))
+      << slurp(dir + "/watch.log") << slurp(swarm.agent_log(0));
+
+  // A (compromised) agent's identity: its exports are allowed, its weights writer is not.
+  const std::string agent = swarm.intrude("agent2", swarm.config(), "agent-2", 50);
+  EXPECT_TRUE(has(agent, "writer firl/weights refused")) << agent;
+  EXPECT_TRUE(has(agent, "matched weights=0 export=2")) << agent;
+  // The viewer's identity (it may only subscribe), as is and with a governance of its own
+  // without write access control, signed by a CA it added to its permissions CA file: its own
+  // participant then creates the writers, but no agent matches them.
+  const std::string viewer = swarm.intrude("viewer", swarm.config(), "viewer", 60);
+  EXPECT_TRUE(has(viewer, "writer firl/weights refused")) << viewer;
+  EXPECT_TRUE(has(viewer, "writer firl/export refused")) << viewer;
+  const std::string bypass = swarm.intrude(
+      "bypass",
+      swarm_config(dir + "/bypass.yaml", "dir: " + dir + "/pki, permissions_ca: " + dir +
+                                             "/rogue/bypass_permissions_ca.pem, governance: " + dir +
+                                             "/rogue/bypass_governance.p7s"),
+      "viewer", 70);
+  EXPECT_TRUE(has(bypass, "writer firl/weights created")) << bypass;
+  EXPECT_TRUE(has(bypass, "matched weights=0 export=0")) << bypass;
+
+  std::this_thread::sleep_for(2500ms);
+  const auto after = swarm.now();
+  for (uint32_t i = 0; i < 2; ++i) {
+    ASSERT_TRUE(after.count(i)) << slurp(dir + "/watch.log");
+    EXPECT_EQ(after.at(i).version, 7u) << "agent " << i;
+    EXPECT_GT(after.at(i).rejected, 0u) << "agent " << i << ": agent-2's malformed exports did not arrive";
+    const std::string log = slurp(swarm.agent_log(i));
+    EXPECT_FALSE(has(log, "rejected weights")) << log;
+    for (const char* v : {"policy version 50", "policy version 60", "policy version 70"}) EXPECT_FALSE(has(log, v)) << log;
+  }
+
+  // Control: the learner's identity may publish weights, and the agents take them.
+  swarm.intrude("learner", swarm.config(), "learner", 80);
+  EXPECT_TRUE(eventually([&] { return swarm.reached(80, 1); }, 10s)) << slurp(dir + "/watch.log");
+  EXPECT_TRUE(has(slurp(swarm.agent_log(0)), "rejected weights version 81")) << slurp(swarm.agent_log(0));
+}
+
+TEST(Security, LaunchTrainsASecureSwarm) {
+  const std::string dir = run_dir("security_swarm");
+  make_pki(dir, 4);
+  const std::string cfg = write_file(
+      dir + "/swarm.yaml",
+      "seed: 21\n"
+      "world: {lattice_rows: 2, lattice_cols: 2, phenomena: [{center: [250, 250]}]}\n"
+      "episode: {rounds: 30, episodes: 2}\n"
+      "agent: {policy: learned, export_deadline_ms: 5000}\n"
+      "learner: {batch: 8, buffer: 200, weights_every: 10, deterministic: true}\n"
+      "coordinator: {decision_deadline_ms: 10000, discovery_timeout_s: 60, learner_timeout_s: 60}\n"
+      "record: {enabled: true, file: run.mcap}\n"
+      "launch: {mode: train, out: " + dir + "/run}\n"
+      "dds:\n  security: {enabled: true, dir: " + dir + "/pki}\n");
+  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "173"}, {"OPENBLAS_NUM_THREADS", "2"}},
+                     dir + "/firl.log");
+  ASSERT_TRUE(firl.wait(240s)) << slurp(dir + "/firl.log");
+  const std::string logs = dir + "/run/logs/";
+  ASSERT_EQ(firl.status(), 0) << slurp(dir + "/firl.log") << slurp(logs + "coordinator.log") << slurp(logs + "learner.log");
+  EXPECT_TRUE(has(slurp(dir + "/firl.log"), "DDS-Security on: 7 identities checked")) << slurp(dir + "/firl.log");
+
+  // Training happened: two episodes in train_episodes.csv, rounds with learned weights.
+  const Rows train = read_csv(dir + "/run/train_episodes.csv");
+  EXPECT_EQ(train.size(), 3u) << slurp(dir + "/run/train_episodes.csv");
+  const Rows steps = read_csv(dir + "/run/steps.csv");
+  ASSERT_EQ(steps.size(), 61u);
+  const size_t v = column(steps, "policy_version");
+  EXPECT_GE(std::stoi(steps.back().at(v)), 2) << "the agents did not run the learner's newer weights";
+
+  // Each process authenticated as its own identity; every agent installed the learner's weights.
+  EXPECT_TRUE(has(slurp(logs + "coordinator.log"), "DDS-Security as coordinator (CN=coordinator,O=firl)"));
+  EXPECT_TRUE(has(slurp(logs + "learner.log"), "DDS-Security as learner (CN=learner,O=firl)"));
+  for (uint32_t i = 0; i < 4; ++i) {
+    const std::string log = slurp(logs + "agent_" + std::to_string(i) + ".log");
+    EXPECT_TRUE(has(log, "DDS-Security as agent-" + std::to_string(i) + " (CN=agent-" + std::to_string(i) + ",O=firl)"))
+        << log;
+    EXPECT_TRUE(has(log, "from the weights topic")) << log;
+  }
+  // The recorder (identity recorder) heard the encrypted topics.
+  const std::string rec = slurp(logs + "record.log");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(rec, m, std::regex(R"(firl/weights\s+(\d+))"))) << rec;
+  EXPECT_GT(std::stoul(m[1]), 0u) << rec;
+  ASSERT_TRUE(std::regex_search(rec, m, std::regex(R"(firl/perception\s+(\d+))"))) << rec;
+  EXPECT_GT(std::stoul(m[1]), 0u) << rec;  // the per-agent partitions, through the recorder's wildcard grant
+}
+
+TEST(Security, MissingOrBadFilesAreNamed) {
+  const std::string dir = run_dir("security_bad_files");
+  make_pki(dir, 4);
+  const Env env = {{"FIRL_DOMAIN", "174"}};
+  // One firl-agent with a config; returns its log after it exited with `code`.
+  auto agent = [&](const std::string& name, const std::string& security, const std::string& id, int code) {
+    const std::string cfg = swarm_config(dir + "/" + name + ".yaml", security);
+    launch::Child a({bin("firl-agent"), "--config", cfg, "--id", id}, env, dir + "/" + name + ".log");
+    EXPECT_TRUE(a.wait(20s)) << name;
+    EXPECT_EQ(a.status(), code) << name << ": " << slurp(dir + "/" + name + ".log");
+    return slurp(dir + "/" + name + ".log");
+  };
+  const std::string pki = dir + "/pki";
+  std::string log = agent("no_identity", "dir: " + pki + ", identity: agent-9", "0", 1);
+  EXPECT_TRUE(has(log, "the certificate of identity 'agent-9' '" + pki + "/identities/agent-9/cert.pem' does not exist"))
+      << log;
+  log = agent("foreign_cert", "dir: " + pki + ", certificate: " + dir + "/rogue/foreign/cert.pem, private_key: " + dir +
+                                  "/rogue/foreign/key.pem", "0", 1);
+  EXPECT_TRUE(has(log, "the certificate '" + dir + "/rogue/foreign/cert.pem' (CN=learner,O=firl) is not accepted by "
+                       "the identity CA '" + pki + "/identity_ca.pem'")) << log;
+  log = agent("wrong_key", "dir: " + pki + ", private_key: " + pki + "/identities/agent-1/key.pem", "0", 1);
+  EXPECT_TRUE(has(log, "the private key '" + pki + "/identities/agent-1/key.pem' does not belong to the certificate '" +
+                       pki + "/identities/agent-0/cert.pem'")) << log;
+  log = agent("tampered_governance", "dir: " + pki + ", governance: " + dir + "/rogue/bypass_governance.p7s", "0", 1);
+  EXPECT_TRUE(has(log, "the governance file '" + dir + "/rogue/bypass_governance.p7s' is not signed by the permissions CA"))
+      << log;
+  log = agent("plain_permissions", "dir: " + pki + ", permissions: " + pki + "/permissions.xml", "0", 1);
+  EXPECT_TRUE(has(log, "the permissions file '" + pki + "/permissions.xml' is not an S/MIME signed document")) << log;
+  log = agent("no_grant", "dir: " + pki + ", certificate: " + dir + "/rogue/stranger/cert.pem, private_key: " + dir +
+                              "/rogue/stranger/key.pem", "0", 1);
+  EXPECT_TRUE(has(log, "the permissions file '" + pki + "/permissions.p7s' has no grant for the subject "
+                       "'CN=stranger,O=firl'")) << log;
+  log = agent("no_dir", "identity: agent-0", "0", 2);
+  EXPECT_TRUE(has(log, "no_dir.yaml:5: key 'dir': expected the folder made by scripts/make_security.sh")) << log;
+
+  // firl launch checks every identity first: a 3x3 swarm needs agent-4..8, which this PKI lacks.
+  const std::string cfg = write_file(dir + "/swarm9.yaml", "world: {lattice_rows: 3, lattice_cols: 3}\n"
+                                                           "agent: {policy: field-following}\n"
+                                                           "launch: {mode: eval, out: " + dir + "/run9}\n"
+                                                           "dds:\n  security: {enabled: true, dir: " + pki + "}\n");
+  launch::Child firl({bin("firl"), "launch", cfg}, env, dir + "/launch9.log");
+  ASSERT_TRUE(firl.wait(30s));
+  EXPECT_EQ(firl.status(), 1);
+  log = slurp(dir + "/launch9.log");
+  EXPECT_TRUE(has(log, "'" + pki + "/identities/agent-4/cert.pem' does not exist")) << log;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/run9/logs")) << "processes were started";
+}
