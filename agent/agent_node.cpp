@@ -62,8 +62,8 @@ struct AgentNode::Impl {
   std::map<uint32_t, Export> latest;      // newest export of each sender
 
   // Exports arrive on the DDS listener thread. They queue here, and the main thread is woken only
-  // when the last awaited neighbour export of the current round has come (or for anything else
-  // when no round is waiting): one wake-up per round instead of one per export.
+  // when the last awaited neighbour export of the current round has come: one wake-up per round
+  // instead of one per export. Between rounds nothing wakes it: the next perception drains them.
   std::mutex inbox_mu;
   std::vector<Export> inbox;
   bool awaiting = false;
@@ -84,11 +84,36 @@ struct AgentNode::Impl {
       if (awaiting && plausible(e) && e.episode == await_episode && e.round == await_round &&
           await_ids.erase(e.agent_id) && await_ids.empty())
         wake = true;
-      if (!awaiting) wake = true;
       inbox.push_back(std::move(e));
     }
     if (wake) signal.notify();
   }
+  // Export scope (dds.export_scope radio): the agents whose export partitions this agent
+  // subscribes to, sorted. Widened at once when the radio reaches someone new; narrowed only
+  // when more than kScopeSlack subscriptions are no longer needed (each change re-matches).
+  static constexpr size_t kScopeSlack = 8;
+  std::vector<uint32_t> scope;
+  uint64_t scope_changes = 0, rounds_run = 0;
+
+  void scope_exports(const Perception& p) {
+    if (cfg.dds.export_scope != config::ExportScope::kRadio) return;
+    std::vector<uint32_t> want;
+    want.reserve(p.nearby.size() + p.neighbours.size());
+    for (uint32_t u : p.nearby)
+      if (u != id && u < cfg.world.num_agents()) want.push_back(u);
+    for (const auto& n : p.neighbours)
+      if (n.id != id && n.id < cfg.world.num_agents()) want.push_back(n.id);
+    std::sort(want.begin(), want.end());
+    want.erase(std::unique(want.begin(), want.end()), want.end());
+    const bool missing = !std::includes(scope.begin(), scope.end(), want.begin(), want.end());
+    if (!missing && scope.size() <= want.size() + kScopeSlack) return;
+    std::vector<std::string> parts;
+    for (uint32_t u : want) parts.push_back(dds::export_partition(u));
+    exports_in->set_partitions(parts, dds::kNoExports);
+    scope = std::move(want);
+    ++scope_changes;
+  }
+
   uint32_t weights_rejected = 0;
   uint32_t last_round = 0;
   Clock::time_point last_heartbeat{};
@@ -158,12 +183,16 @@ struct AgentNode::Impl {
     core->set_synchronous(!opt.asynchronous);
     if (!opt.policy_file.empty()) install(policy::load_safetensors(opt.policy_file), opt.policy_file);
     weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
+    // Exports: each agent writes in a partition of its own; this one listens to those its radio
+    // reaches (scope_exports), or to all.
+    const bool all = cfg.dds.export_scope == config::ExportScope::kAll;
     exports_in = std::make_unique<dds::Reader<Export>>(*participant, nullptr,
-                                                        [this](Export&& e) { on_export(std::move(e)); });
+                                                        [this](Export&& e) { on_export(std::move(e)); }, 100000,
+                                                        all ? dds::kAllExports : dds::kNoExports);
     // Only this agent's perceptions: the coordinator writes each agent's in a partition of its own.
     perception_in = std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000,
                                                               dds::perception_partition(id));
-    export_out = std::make_unique<dds::Writer<Export>>(*participant);
+    export_out = std::make_unique<dds::Writer<Export>>(*participant, dds::export_partition(id));
     decision_out = std::make_unique<dds::Writer<Decision>>(*participant);
     log(std::string("joined domain ") + std::to_string(participant->domain()) + " (" + participant->profile_name() +
         ", " + (opt.asynchronous ? "asynchronous" : "synchronous") + ")");
@@ -273,6 +302,8 @@ struct AgentNode::Impl {
       log(std::string("perception rejected: ") + ex.what());
       return;
     }
+    scope_exports(p);
+    ++rounds_run;
     export_out->write(e);
     last_round = p.round;
     uint32_t missing = 0;
@@ -348,8 +379,13 @@ struct AgentNode::Impl {
     status_out->wait_acked(1.0);
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
+    char heard[160];
+    std::snprintf(heard, sizeof heard, "; exports heard %.2f per round over %llu rounds (scope %s, %llu changes)",
+                  rounds_run ? double(exports_in->counters().messages.load()) / double(rounds_run) : 0.0,
+                  static_cast<unsigned long long>(rounds_run), config::to_string(cfg.dds.export_scope).c_str(),
+                  static_cast<unsigned long long>(scope_changes));
     log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + "; peak RSS " +
-        std::to_string(ru.ru_maxrss / 1024) + " MB");
+        std::to_string(ru.ru_maxrss / 1024) + " MB" + heard);
     return 0;
   }
 };

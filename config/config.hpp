@@ -93,6 +93,10 @@ struct LearnerConfig {
 };
 
 enum class Profile { kLocal, kNetwork, kDiscoveryServer };
+// Which exports an agent subscribes to. radio: only those of the agents the coordinator's radio
+// puts within comm_range + export_margin (each agent writes in a DDS partition of its own), so
+// deliveries per round grow with N x neighbours; all: every agent's (N^2 deliveries per round).
+enum class ExportScope { kRadio, kAll };
 
 struct DdsConfig {
   Profile profile = Profile::kLocal;   // local: shared memory + UDP on 127.0.0.1 only
@@ -102,6 +106,9 @@ struct DdsConfig {
   std::string profiles_file;           // XML profiles; empty: the installed/bundled one
   uint32_t test_drop_percent = 0;      // > 0: Fast DDS's lossy test transport drops this % of data
                                        // messages (only inside an isolated network namespace)
+  ExportScope export_scope = ExportScope::kRadio;
+  double export_margin = 100.0;        // metres beyond comm_range an agent already listens to: two
+                                       // agents at 10 m/s close 100 m in 5 rounds, time to re-match
 };
 
 struct CoordinatorConfig {
@@ -163,6 +170,7 @@ std::string to_yaml(const Config& cfg);
 std::string to_string(Method m);
 std::string to_string(FeatureSet f);
 std::string to_string(Profile p);
+std::string to_string(ExportScope s);
 std::string to_string(PolicyKind p);
 Method parse_method(const std::string& s);  // throws ConfigError naming the allowed values
 

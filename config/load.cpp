@@ -270,6 +270,9 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
   dds.string("server", cfg.dds.server);
   dds.string("profiles_file", cfg.dds.profiles_file);
   dds.integer("test_drop_percent", cfg.dds.test_drop_percent, 0, 100);
+  dds.choice<ExportScope>("export_scope", cfg.dds.export_scope,
+                          {{"radio", ExportScope::kRadio}, {"all", ExportScope::kAll}});
+  dds.nonneg("export_margin", cfg.dds.export_margin);
   dds.finish();
 
   Section co(top.raw("coordinator"), file, "coordinator");
@@ -354,6 +357,7 @@ std::string to_string(Profile p) {
   }
   return "?";
 }
+std::string to_string(ExportScope s) { return s == ExportScope::kRadio ? "radio" : "all"; }
 std::string to_string(PolicyKind p) {
   switch (p) {
     case PolicyKind::kLearned: return "learned";
@@ -462,6 +466,8 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "server" << YAML::Value << c.dds.server;
   e << YAML::Key << "profiles_file" << YAML::Value << c.dds.profiles_file;
   e << YAML::Key << "test_drop_percent" << YAML::Value << c.dds.test_drop_percent;
+  e << YAML::Key << "export_scope" << YAML::Value << to_string(c.dds.export_scope);
+  e << YAML::Key << "export_margin" << YAML::Value << c.dds.export_margin;
   e << YAML::EndMap;
   e << YAML::Key << "coordinator" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "decision_deadline_ms" << YAML::Value << c.coordinator.decision_deadline_ms;

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "coordinator/coverage.hpp"
+#include "coordinator/neighbourhood.hpp"
 #include "coordinator/swarm_link.hpp"
 #include "coordinator/world.hpp"
 #include "dds/endpoint.hpp"
@@ -73,6 +74,16 @@ struct CoordinatorApp::Impl {
   explicit Impl(Options o) : opt(std::move(o)), cfg(opt.config), model(cfg.world) {}
 
   bool inprocess() const { return cfg.coordinator.inproc; }
+
+  // The radio's reach for exports: each agent is told who is within comm range + margin, and
+  // subscribes to just their exports (agent processes only; in-process agents share memory).
+  void scope_exports(std::vector<Perception>& perceptions) const {
+    if (inproc != nullptr || cfg.dds.export_scope != config::ExportScope::kRadio) return;
+    std::vector<Vec2> at(perceptions.size());
+    for (size_t i = 0; i < at.size(); ++i) at[i] = perceptions[i].position;
+    auto reach = world::radius_neighbours(at, cfg.world.comm_range + cfg.dds.export_margin);
+    for (size_t i = 0; i < at.size(); ++i) perceptions[i].nearby = std::move(reach[i]);
+  }
   bool learned() const { return cfg.agent.policy == config::PolicyKind::kLearned; }
   uint32_t n() const { return model.num_agents(); }
 
@@ -348,6 +359,7 @@ struct CoordinatorApp::Impl {
           perceptions[i].round = r;
           perceptions[i].min_policy_version = deterministic ? min_version : 0;
         }
+        scope_exports(perceptions);
         refresh_inproc_weights(deterministic ? min_version : 0);
         // Decide
         std::vector<std::optional<Decision>> decisions = link->round(perceptions);

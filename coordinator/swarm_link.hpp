@@ -42,7 +42,9 @@ class DdsSwarmLink : public SwarmLink {
   // Decisions that came late (a past round) or from unknown ids, ignored.
   uint64_t stale() const { return stale_; }
   // Starts listening to exports (only for traces: it costs a delivery per agent and round).
-  void listen_exports(dds::Participant& p) { exports_in_ = std::make_unique<dds::Reader<Export>>(p); }
+  void listen_exports(dds::Participant& p) {
+    exports_in_ = std::make_unique<dds::Reader<Export>>(p, nullptr, nullptr, 100000, dds::kAllExports);
+  }
   std::vector<std::optional<Export>> exports(uint32_t episode, uint32_t round) override;
 
  private:

@@ -17,6 +17,7 @@ void to_wire(const Perception& in, msg::Perception& out) {
     out.neighbours()[i].dy(in.neighbours[i].rel.y);
   }
   out.min_policy_version(in.min_policy_version);
+  out.nearby(in.nearby);
 }
 void from_wire(const msg::Perception& in, Perception& out) {
   out.agent_id = in.agent_id();
@@ -30,6 +31,7 @@ void from_wire(const msg::Perception& in, Perception& out) {
     out.neighbours[i].rel = {in.neighbours()[i].dx(), in.neighbours()[i].dy()};
   }
   out.min_policy_version = in.min_policy_version();
+  out.nearby = in.nearby();
 }
 
 void to_wire(const Export& in, msg::Export& out) {

@@ -128,6 +128,21 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
 
+  // Moves the reader to other partitions (it must have been created in one of its own). DDS
+  // re-matches: writers no longer in scope stop sending, new ones match; a reliable
+  // transient-local writer then resends its newest samples, so nothing written just before the
+  // match is missed. An empty list subscribes to nothing (partition `none`).
+  void set_partitions(const std::vector<std::string>& partitions, const std::string& none) {
+    if (own_subscriber_ == nullptr)
+      throw DdsError(std::string("reader of ") + Traits::kName + " has no partition of its own to change");
+    eprosima::fastdds::dds::SubscriberQos q = own_subscriber_->get_qos();
+    q.partition().clear();
+    for (const auto& s : partitions) q.partition().push_back(s.c_str());
+    if (partitions.empty()) q.partition().push_back(none.c_str());
+    if (own_subscriber_->set_qos(q) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      throw DdsError(std::string("cannot change the partitions of the reader of ") + Traits::kName);
+  }
+
   // Moves everything queued so far into `out` (appending). Returns how many.
   size_t take(std::vector<M>& out) {
     std::lock_guard<std::mutex> lk(mu_);

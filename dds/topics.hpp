@@ -39,6 +39,12 @@ FIRL_TOPIC(Status, Status, "firl/status")
 // so each agent receives its own perception only).
 inline std::string perception_partition(uint32_t id) { return "firl/agent/" + std::to_string(id); }
 
+// The DDS partition of agent `id`'s exports (its writer's only partition). Readers subscribe to
+// the partitions of the agents their radio reaches, or to all of them with kAllExports.
+inline std::string export_partition(uint32_t id) { return "firl/export/" + std::to_string(id); }
+inline const char* const kAllExports = "firl/export/*";
+inline const char* const kNoExports = "firl/export/-";  // matches no agent's writer
+
 // All topic names, for tools that subscribe to everything (record, view).
 inline const char* const kAllTopics[] = {"firl/perception", "firl/export", "firl/decision", "firl/graph_step",
                                          "firl/weights",    "firl/control", "firl/status"};

@@ -30,6 +30,10 @@ struct Perception {
   double zeta = 0.0;                    // phenomenon value at the agent
   std::vector<NeighbourSense> neighbours;  // within communication range, self excluded
   uint32_t min_policy_version = 0;      // deterministic training: decide only with >= this
+  // The radio's scope: agents within comm range + the export margin (a superset of neighbours),
+  // whose exports this agent listens to. Empty when exports are not scoped. Not used by the
+  // aggregate program: it only tells the agent's DDS layer which partitions to subscribe to.
+  std::vector<uint32_t> nearby;
 };
 
 // Agent -> neighbours, once per round: the agent's share of the aggregate program.

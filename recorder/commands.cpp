@@ -164,7 +164,7 @@ int replay_main(int argc, char** argv) {
       return 1;
     }
 
-    // One writer per (topic, partition); perceptions go to their agent's partition.
+    // One writer per (topic, partition); perceptions and exports go to their agent's partition.
     firl::dds::Participant participant(cfg.dds, "firl-replay");
     std::map<std::pair<uint16_t, std::string>, std::unique_ptr<RawWriter>> writers;
     std::vector<RawWriter*> target(msgs.size(), nullptr);
@@ -177,13 +177,9 @@ int replay_main(int argc, char** argv) {
         continue;
       }
       std::string partition;
-      if (type->partitioned) {
-        Perception p;
-        if (!decode(msgs[i].data, msgs[i].size, p)) {
-          ++skipped;
-          continue;
-        }
-        partition = firl::dds::perception_partition(p.agent_id);
+      if (type->partitioned && !type->partition_of(msgs[i].data, msgs[i].size, partition)) {
+        ++skipped;
+        continue;
       }
       auto& w = writers[{ch.id, partition}];
       if (!w) w = std::make_unique<RawWriter>(participant, *type, partition);

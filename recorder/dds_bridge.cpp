@@ -14,14 +14,28 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
 template <class M>
-TopicType entry(bool partitioned = false) {
+TopicType entry() {
   using Traits = firl::dds::TopicTraits<M>;
   TopicType t;
   t.topic = Traits::kName;
   t.make = [] { return static_cast<fdds::TopicDataType*>(new typename Traits::PubSub()); };
   std::unique_ptr<fdds::TopicDataType> probe(t.make());
   t.type_name = probe->getName();
-  t.partitioned = partitioned;
+  return t;
+}
+
+// A topic published in per-agent partitions, named by the message's agent_id.
+template <class M>
+TopicType partitioned_entry(std::string (*partition)(uint32_t), const char* pattern) {
+  TopicType t = entry<M>();
+  t.partitioned = true;
+  t.partition_pattern = pattern;
+  t.partition_of = [partition](const uint8_t* data, size_t size, std::string& out) {
+    M m;
+    if (!decode(data, size, m)) return false;
+    out = partition(m.agent_id);
+    return true;
+  };
   return t;
 }
 
@@ -50,7 +64,8 @@ bool deserialize(fdds::TopicDataType& codec, const uint8_t* data, size_t size, v
 
 const std::vector<TopicType>& topic_types() {
   static const std::vector<TopicType> table = {
-      entry<Perception>(true), entry<Export>(),  entry<Decision>(), entry<GraphStep>(),
+      partitioned_entry<Perception>(&firl::dds::perception_partition, "firl/agent/<id>"),
+      partitioned_entry<Export>(&firl::dds::export_partition, "firl/export/<id>"),  entry<Decision>(), entry<GraphStep>(),
       entry<WeightsMsg>(),     entry<Control>(), entry<Status>(),
   };
   return table;

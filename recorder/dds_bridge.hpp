@@ -27,7 +27,11 @@ struct TopicType {
   std::string topic;      // e.g. "firl/perception"
   std::string type_name;  // e.g. "firl::msg::Perception"
   std::function<eprosima::fastdds::dds::TopicDataType*()> make;  // a new type support (caller owns)
-  bool partitioned = false;  // published in per-agent partitions (perceptions)
+  // Published in per-agent partitions (perceptions: the receiving agent's, exports: the
+  // sender's): `partition_pattern` names them for metadata, `partition_of` finds a sample's.
+  bool partitioned = false;
+  std::string partition_pattern;
+  std::function<bool(const uint8_t* data, size_t size, std::string& partition)> partition_of;
 };
 
 // Every topic of dds/topics.hpp (kAllTopics order).

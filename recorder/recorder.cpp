@@ -59,7 +59,7 @@ int Recorder::run() {
     const TopicType* t = find_topic_type(name);
     const uint16_t schema = writer.add_schema(t->type_name, "omgidl", firl_idl_text());
     std::map<std::string, std::string> meta;
-    if (t->partitioned) meta["partition"] = "firl/agent/<id>";
+    if (t->partitioned) meta["partition"] = t->partition_pattern;
     types.push_back(t);
     channel_of.push_back(writer.add_channel(schema, t->topic, "cdr", meta));
   }
@@ -73,7 +73,7 @@ int Recorder::run() {
       std::lock_guard<std::mutex> lk(mu_);
       queue_.push_back(std::move(p));  // no wake-up per sample: the writer thread drains every 50 ms
     };
-    // Perceptions live in one partition per agent: a wildcard subscriber sees them all.
+    // Perceptions and exports live in one partition per agent: a wildcard subscriber sees them all.
     readers.push_back(std::make_unique<RawReader>(participant, *types[i], types[i]->partitioned ? "*" : "", queue_sample));
   }
   if (!opt_.quiet) {

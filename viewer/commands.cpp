@@ -54,7 +54,9 @@ int view_main(int argc, char** argv) {
     ViewState state(cfg);
 
     dds::Participant participant(cfg.dds, "firl-view");
-    dds::Reader<Export> exports(participant, nullptr, [&](Export&& m) { state.on_export(m); });
+    // Exports too: one partition per sending agent.
+    dds::Reader<Export> exports(participant, nullptr, [&](Export&& m) { state.on_export(m); }, 100000,
+                                dds::kAllExports);
     dds::Reader<Decision> decisions(participant, nullptr, [&](Decision&& m) { state.on_decision(m); });
     dds::Reader<GraphStep> graph(participant, nullptr, [&](GraphStep&& m) { state.on_graph_step(m); });
     dds::Reader<Control> control(participant, nullptr, [&](Control&& m) { state.on_control(m); });

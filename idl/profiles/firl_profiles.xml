@@ -101,13 +101,16 @@
       <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
     </data_reader>
+    <!-- Exports: each agent writes in a partition of its own, and readers move between partitions
+         as the radio's reach changes. Transient-local keep-last 1: a reader that matches late still
+         gets the sender's newest export, so a round never misses one written just before the match. -->
     <data_writer profile_name="firl/export">
       <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
-      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
     </data_writer>
     <data_reader profile_name="firl/export">
-      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
     </data_reader>
     <data_writer profile_name="firl/decision">

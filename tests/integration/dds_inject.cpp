@@ -69,9 +69,10 @@ int attack(uint32_t n, double timeout_s) {
   firl::dds::Signal signal;
   firl::dds::Reader<Status> status_in(p, &signal);
   firl::dds::Reader<Control> control_in(p, &signal);
-  firl::dds::Reader<Export> export_in(p, &signal);
+  firl::dds::Reader<Export> export_in(p, &signal, nullptr, 100000, firl::dds::kAllExports);
   firl::dds::Reader<Decision> decision_in(p, &signal);
-  firl::dds::Writer<Export> export_out(p);
+  // A wildcard partition: this writer reaches every agent that listens to any agent's exports.
+  firl::dds::Writer<Export> export_out(p, firl::dds::kAllExports);
   firl::dds::Writer<WeightsMsg> weights_out(p);
   const auto t0 = Clock::now();
 
