@@ -7,6 +7,9 @@
 //   (c) an agent SIGKILLed mid-episode: the episode completes, the missing decisions are counted
 //       in steps.csv (held), the coordinator exits 0.
 //   (d) an agent never started: the coordinator gives up after discovery_timeout_s, naming it.
+//   (e) export scope: with exports scoped by the radio (domain 105) each agent hears only the
+//       agents within comm range + margin, the run equals the in-process one and the unscoped
+//       run (domain 106), where every agent hears all 16.
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -63,7 +66,34 @@ void expect_same_steps(const std::string& a_path, const std::string& b_path, siz
   }
 }
 
-// Random weights of the default FIRL network, saved as a safetensors policy file.
+// The "exports heard X per round" figure of every agent log in `dir`.
+std::vector<double> exports_heard(const std::string& dir, uint32_t n) {
+  std::vector<double> out;
+  for (uint32_t i = 0; i < n; ++i) {
+    const std::string log = slurp(dir + "/agent_" + std::to_string(i) + ".log");
+    const size_t at = log.find("exports heard ");
+    EXPECT_NE(at, std::string::npos) << "agent " << i << " log has no exports figure:\n" << log;
+    if (at != std::string::npos) out.push_back(std::stod(log.substr(at + 14)));
+  }
+  return out;
+}
+
+// One multi-process run of `cfg` with `scope` into dir/<scope>; returns the per-agent figures.
+std::vector<double> run_scoped(const std::string& cfg, const std::string& scope, const std::string& domain,
+                               const std::string& dir, uint32_t n) {
+  const Env env = {{"FIRL_DOMAIN", domain}};
+  const std::string sub = dir + "/" + scope;
+  std::filesystem::create_directories(sub);
+  const std::string scoped_cfg = dir + "/" + scope + ".yaml";
+  std::ofstream(scoped_cfg) << slurp(cfg) << "dds:\n  export_scope: " << scope << "\n";
+  auto agents = start_agents(n, scoped_cfg, env, sub);
+  launch::Child coordinator({bin("firl-coordinator"), "--config", scoped_cfg, "--mode", "eval", "--out", sub}, env,
+                            sub + "/coordinator.log");
+  EXPECT_TRUE(coordinator.wait(120s)) << slurp(sub + "/coordinator.log");
+  EXPECT_EQ(coordinator.status(), 0) << slurp(sub + "/coordinator.log");
+  expect_agents_exit_cleanly(agents, sub);
+  return exports_heard(sub, n);
+}
 
 }  // namespace
 
@@ -201,4 +231,33 @@ TEST(Swarm, MissingAgentIsNamed) {
     EXPECT_TRUE(a.running()) << a.name();
     EXPECT_EQ(a.stop(5s), 0) << a.name();
   }
+}
+
+TEST(Swarm, ScopedExportsReachOnlyTheRadio) {
+  const std::string dir = run_dir("swarm_scope");
+  const std::string cfg = config("swarm16_scope.yaml");
+  launch::Child inproc({bin("firl-coordinator"), "--config", cfg, "--mode", "eval", "--inproc", "--out", dir + "/inproc"},
+                       {{"FIRL_DOMAIN", "105"}}, dir + "/coordinator_inproc.log");
+  ASSERT_TRUE(inproc.wait(60s)) << slurp(dir + "/coordinator_inproc.log");
+  ASSERT_EQ(inproc.status(), 0);
+
+  const std::vector<double> radio = run_scoped(cfg, "radio", "105", dir, 16);
+  const std::vector<double> all = run_scoped(cfg, "all", "106", dir, 16);
+  ASSERT_EQ(radio.size(), 16u);
+  ASSERT_EQ(all.size(), 16u);
+  // Scoped: at most the 8 lattice neighbours (random walks of <= 400 m over 40 rounds can bring
+  // a ninth within reach now and then); corners reach 3. Unscoped: all 15 others and itself.
+  double radio_sum = 0, all_sum = 0;
+  for (uint32_t i = 0; i < 16; ++i) {
+    EXPECT_LE(radio[i], 9.0) << "agent " << i << " heard too many exports with the radio scope";
+    EXPECT_GE(all[i], 15.0) << "agent " << i;
+    radio_sum += radio[i];
+    all_sum += all[i];
+  }
+  EXPECT_LT(radio_sum, 0.6 * all_sum);
+  std::printf("exports heard per agent per round: radio scope %.2f, all %.2f (16 agents, 40 rounds)\n",
+              radio_sum / 16, all_sum / 16);
+  // Scoping loses nothing: the same trajectory in-process, scoped and unscoped.
+  expect_same_steps(dir + "/inproc/steps.csv", dir + "/radio/steps.csv", 40);
+  expect_same_steps(dir + "/inproc/steps.csv", dir + "/all/steps.csv", 40);
 }
