@@ -15,9 +15,10 @@
 # Keys are EC P-256, signatures ECDSA-SHA256; certificates and grants are valid for 10 years.
 # Governance: authenticated participants only (join access control), discovery and liveliness
 # encrypted, every firl/* topic read- and write-controlled with its data and metadata encrypted
-# (AES-GCM). Grants: only the learner publishes weights; agents publish exports, decisions and
-# status and read their own perception partition; the coordinator publishes perceptions, control
-# and graph steps; recorder and viewer only subscribe.
+# (AES-GCM). Grants: only the learner publishes weights; agents publish decisions, status and
+# exports (in their own partition firl/export/<id> only) and read their own perception partition
+# firl/agent/<id> and every export partition; the coordinator publishes perceptions
+# (firl/agent/*), control and graph steps; recorder and viewer only subscribe.
 set -euo pipefail
 
 force=0
@@ -121,26 +122,17 @@ cat > "$out/governance.xml" <<XML
 XML
 
 # ---- permissions ----
-# topics T...: <topics> of the given firl topic names
-topics() {
-  printf '<topics>'
+# Fast DDS decides an endpoint by the first allow rule that names its topic, and checks its
+# partitions against that rule's criteria only: so each rule below has one criteria, and a topic
+# appears once per direction in a grant.
+#   allow publish|subscribe PARTITION TOPIC...   (PARTITION "" is the default partition)
+allow() {
+  local kind="$1" partition="$2"; shift 2
+  printf '    <allow_rule>\n      %s\n      <%s><topics>' "$domains" "$kind"
   for t in "$@"; do printf '<topic>firl/%s</topic>' "$t"; done
   printf '</topics>'
-}
-# An allow rule on the default (empty) partition: rule "PUBLISHED" "SUBSCRIBED" (space-separated)
-rule() {
-  printf '    <allow_rule>\n      %s\n' "$domains"
-  # shellcheck disable=SC2086
-  [[ -n "$1" ]] && printf '      <publish>%s</publish>\n' "$(topics $1)"
-  # shellcheck disable=SC2086
-  [[ -n "$2" ]] && printf '      <subscribe>%s</subscribe>\n' "$(topics $2)"
-  printf '    </allow_rule>\n'
-}
-# An allow rule on the perception topic in one partition pattern: perception_rule publish|subscribe PATTERN
-# (a rule of its own: Fast DDS checks an endpoint's partitions against the first rule naming its topic)
-perception_rule() {
-  printf '    <allow_rule>\n      %s\n      <%s><topics><topic>firl/perception</topic></topics>' "$domains" "$1"
-  printf '<partitions><partition>%s</partition></partitions></%s>\n    </allow_rule>\n' "$2" "$1"
+  [[ -n "$partition" ]] && printf '<partitions><partition>%s</partition></partitions>' "$partition"
+  printf '</%s>\n    </allow_rule>\n' "$kind"
 }
 grant() {  # grant NAME RULES...
   local name="$1"; shift
@@ -149,8 +141,18 @@ grant() {  # grant NAME RULES...
   printf '%s\n' "$@"
   printf '    <default>DENY</default>\n  </grant>\n'
 }
-agent_grant() {  # agent_grant NAME PERCEPTION_PARTITION_PATTERN
-  grant "$1" "$(rule "export decision status" "control weights export")" "$(perception_rule subscribe "$2")"
+# Agents write exports in their own partition (firl/export/<id>) and read any agent's (the
+# radio decides whose); they read perceptions of their own partition (firl/agent/<id>). The
+# identity `agent` (--id auto: the id is known only after joining) has the patterns instead.
+agent_grant() {  # agent_grant NAME EXPORT_PARTITION PERCEPTION_PARTITION
+  grant "$1" "$(allow publish "" decision status)" "$(allow publish "$2" export)" \
+    "$(allow subscribe "" control weights)" "$(allow subscribe 'firl/export/*' export)" \
+    "$(allow subscribe "$3" perception)"
+}
+# Recorder and viewer read everything, the partitioned topics through any partition.
+reader_grant() {  # reader_grant NAME
+  grant "$1" "$(allow subscribe "" control decision graph_step weights status)" \
+    "$(allow subscribe '*' perception export)"
 }
 {
   cat <<'XML'
@@ -159,14 +161,13 @@ agent_grant() {  # agent_grant NAME PERCEPTION_PARTITION_PATTERN
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
 <permissions>
 XML
-  grant coordinator "$(rule "control graph_step status" "status decision export weights")" \
-    "$(perception_rule publish 'firl/agent/*')"
-  grant learner "$(rule "weights status" "graph_step control")"
-  everything="control export decision graph_step weights status"
-  grant recorder "$(rule "" "$everything")" "$(perception_rule subscribe '*')"
-  grant viewer "$(rule "" "$everything")" "$(perception_rule subscribe '*')"
-  agent_grant agent 'firl/agent/*'
-  for ((i = 0; i < n; ++i)); do agent_grant "agent-$i" "firl/agent/$i"; done
+  grant coordinator "$(allow publish "" control graph_step status)" "$(allow publish 'firl/agent/*' perception)" \
+    "$(allow subscribe "" status decision weights)" "$(allow subscribe 'firl/export/*' export)"
+  grant learner "$(allow publish "" weights status)" "$(allow subscribe "" graph_step control)"
+  reader_grant recorder
+  reader_grant viewer
+  agent_grant agent 'firl/export/*' 'firl/agent/*'
+  for ((i = 0; i < n; ++i)); do agent_grant "agent-$i" "firl/export/$i" "firl/agent/$i"; done
   printf '</permissions>\n</dds>\n'
 } > "$out/permissions.xml"
 
