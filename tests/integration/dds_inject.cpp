@@ -24,13 +24,14 @@
 //       later episode (prints "learner at episode E round R"), 1 on timeout.
 //   dds_inject watch SECONDS
 //       Prints every agent Status it hears, "status id=I version=V rejected=R", for SECONDS.
-//   dds_inject intrude VERSION SECONDS
-//       Tries to reach the agents: creates a weights and an export writer (prints "writer TOPIC
-//       created", or "writer TOPIC refused: WHY" when DDS-Security's permissions forbid it),
-//       and every 200 ms for SECONDS publishes valid weights of VERSION, weights of VERSION+1
-//       with a wrong checksum, and exports with NaN features claiming ids 0..3 (agents count the
-//       last two as rejected). Ends with "matched weights=M export=E" (the most readers matched
-//       at once) and "sent weights=W export=E". Exits 0.
+//   dds_inject intrude VERSION SECONDS [EXPORT_PARTITION]
+//       Tries to reach the agents: creates a weights writer and an export writer in
+//       EXPORT_PARTITION (default firl/export/*, every agent's; prints "writer TOPIC created", or
+//       "writer TOPIC refused: WHY" when DDS-Security's permissions forbid it), and every 200 ms
+//       for SECONDS publishes valid weights of VERSION, weights of VERSION+1 with a wrong
+//       checksum, and exports with NaN features claiming ids 0..3 (agents count the last two as
+//       rejected). Ends with "matched weights=M export=E" (the most readers matched at once) and
+//       "sent weights=W export=E". Exits 0.
 //
 // The participant uses the dds section of the config in FIRL_INJECT_CONFIG when set (DDS-Security
 // among it, as the identity in FIRL_IDENTITY), else the local profile without security.
@@ -317,10 +318,10 @@ int watch(double seconds) {
 
 // A writer of topic M, or none when DDS (its security permissions) refuses to create one.
 template <class M>
-std::unique_ptr<firl::dds::Writer<M>> try_writer(firl::dds::Participant& p) {
+std::unique_ptr<firl::dds::Writer<M>> try_writer(firl::dds::Participant& p, const std::string& partition = "") {
   const std::string topic = firl::dds::TopicTraits<M>::kName;
   try {
-    auto w = std::make_unique<firl::dds::Writer<M>>(p);
+    auto w = std::make_unique<firl::dds::Writer<M>>(p, partition);
     say("writer " + topic + " created");
     return w;
   } catch (const firl::dds::DdsError& e) {
@@ -329,11 +330,11 @@ std::unique_ptr<firl::dds::Writer<M>> try_writer(firl::dds::Participant& p) {
   }
 }
 
-int intrude(uint32_t version, double seconds) {
+int intrude(uint32_t version, double seconds, const std::string& export_partition) {
   firl::dds::Participant p(dds_config(), "dds_inject");
-  say("intruding (" + p.describe() + ")");
+  say("intruding (" + p.describe() + "), exports in partition " + export_partition);
   auto weights_out = try_writer<WeightsMsg>(p);
-  auto export_out = try_writer<Export>(p);
+  auto export_out = try_writer<Export>(p, export_partition);
   uint64_t sent_weights = 0, sent_exports = 0;
   int matched_weights = 0, matched_exports = 0;
   const WeightsMsg good = policy::to_message(random_weights(version, 5));
@@ -380,13 +381,15 @@ int main(int argc, char** argv) {
       return wait_learner(static_cast<uint32_t>(std::atoi(argv[2])), static_cast<uint32_t>(std::atoi(argv[3])),
                           argc == 5 ? std::atof(argv[4]) : 60.0);
     if (mode == "watch" && argc == 3) return watch(std::atof(argv[2]));
-    if (mode == "intrude" && argc == 4) return intrude(static_cast<uint32_t>(std::atoi(argv[2])), std::atof(argv[3]));
+    if (mode == "intrude" && (argc == 4 || argc == 5))
+      return intrude(static_cast<uint32_t>(std::atoi(argv[2])), std::atof(argv[3]),
+                     argc == 5 ? argv[4] : firl::dds::kAllExports);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "dds_inject: %s\n", e.what());
     return 1;
   }
   std::fprintf(stderr,
                "usage: dds_inject attack N [TIMEOUT_S] | weights VERSION N [TIMEOUT_S] | wait-round R [TIMEOUT_S] | "
-               "wait-learner E R [TIMEOUT_S] | watch SECONDS | intrude VERSION SECONDS\n");
+               "wait-learner E R [TIMEOUT_S] | watch SECONDS | intrude VERSION SECONDS [EXPORT_PARTITION]\n");
   return 2;
 }

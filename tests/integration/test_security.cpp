@@ -9,10 +9,12 @@
 //   (b) An authenticated participant without a grant for weights (an agent's identity, the
 //       viewer's) cannot create a weights writer; with a governance of its own that turns write
 //       access control off it creates one but no agent matches it. The agents keep version 7.
-//       Control: the learner's identity pushes a new version.
+//       An agent's identity writes exports in its own partition only. Control: the learner's
+//       identity pushes a new version.
 //   (c) `firl launch` trains a secure swarm (coordinator, learner, 4 agents, recorder) with one
-//       command: train_episodes.csv has its rows, every agent got the learner's weights, the
-//       recorder (its own identity) recorded weights and perceptions.
+//       command: train_episodes.csv has its rows, every agent got the learner's weights and heard
+//       its neighbours' exports (radio-scoped partitions), the recorder (its own identity)
+//       recorded weights, perceptions and exports.
 //   (d) Missing or bad files are errors that name the file, before anything joins the domain.
 #include <gtest/gtest.h>
 
@@ -43,12 +45,14 @@ void make_pki(const std::string& dir, int agents) {
   ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir + "/make_security.log");
 }
 
-// 4 agents on a 2x2 lattice, learned policy, DDS-Security on with `security` (YAML flow mapping body).
+// 4 agents on a 2x2 lattice, learned policy, DDS-Security on with `security` (YAML flow mapping
+// body). Exports scoped to all: without a coordinator no radio tells the agents whom to hear.
 std::string swarm_config(const std::string& path, const std::string& security) {
   return write_file(path, "seed: 11\n"
                           "world: {lattice_rows: 2, lattice_cols: 2}\n"
                           "agent: {policy: learned}\n"
-                          "dds:\n  security: {enabled: true, " + security + "}\n");
+                          "dds:\n  security: {enabled: true, " + security + "}\n"
+                          "  export_scope: all\n");
 }
 
 struct AgentStatus {
@@ -104,21 +108,40 @@ class SecureAgents {
            s.at(0).rejected >= rejected && s.at(1).rejected >= rejected;
   }
 
-  // Runs `dds_inject intrude VERSION 5` as the participant `config` (empty: plain DDS) and
-  // `identity` make it; returns its output.
-  std::string intrude(const std::string& name, const std::string& config, const std::string& identity,
-                      uint32_t version) {
-    Env e = env_;
-    if (!config.empty()) e["FIRL_INJECT_CONFIG"] = config;
-    if (!identity.empty()) e["FIRL_IDENTITY"] = identity;
-    const std::string log = dir_ + "/intrude_" + name + ".log";
-    launch::Child c({tests_bin("dds_inject"), "intrude", std::to_string(version), "5"}, e, log, "intruder " + name);
-    EXPECT_TRUE(c.wait(40s)) << name;
-    EXPECT_EQ(c.status(), 0) << name << ": " << slurp(log);
-    return slurp(log);
+  // One `dds_inject intrude VERSION 3 PARTITION` as the participant that `config` (empty: plain
+  // DDS) and `identity` make.
+  struct Intruder {
+    std::string name;
+    std::string config;
+    std::string identity;
+    uint32_t version = 0;
+    std::string partition = "firl/export/*";  // of its exports
+  };
+
+  // Runs the intruders at the same time; returns each one's output by name.
+  std::map<std::string, std::string> intrude(const std::vector<Intruder>& intruders) {
+    std::vector<launch::Child> running;
+    for (const Intruder& in : intruders) {
+      Env e = env_;
+      if (!in.config.empty()) e["FIRL_INJECT_CONFIG"] = in.config;
+      if (!in.identity.empty()) e["FIRL_IDENTITY"] = in.identity;
+      running.emplace_back(std::vector<std::string>{tests_bin("dds_inject"), "intrude", std::to_string(in.version), "3",
+                                                    in.partition},
+                           e, log_of(in.name), "intruder " + in.name);
+    }
+    std::map<std::string, std::string> out;
+    for (size_t i = 0; i < intruders.size(); ++i) {
+      const std::string& name = intruders[i].name;
+      EXPECT_TRUE(running[i].wait(40s)) << name;
+      EXPECT_EQ(running[i].status(), 0) << name << ": " << slurp(log_of(name));
+      out[name] = slurp(log_of(name));
+    }
+    return out;
   }
 
  private:
+  std::string log_of(const std::string& intruder) const { return dir_ + "/intrude_" + intruder + ".log"; }
+
   std::string dir_;
   Env env_;
   std::string config_;
@@ -139,13 +162,13 @@ TEST(Security, ParticipantsWithoutAValidCertificateReachNoAgent) {
       << slurp(dir + "/watch.log") << slurp(swarm.agent_log(0));
 
   // No security at all, and a certificate of another CA that claims to be the learner.
-  const std::string plain = swarm.intrude("plain", "", "", 50);
-  const std::string foreign = swarm.intrude(
-      "foreign",
+  const std::string foreign_cfg =
       swarm_config(dir + "/foreign.yaml", "dir: " + dir + "/pki, identity_ca: " + dir + "/rogue/rogue_ca.pem, " +
                                               "certificate: " + dir + "/rogue/foreign/cert.pem, private_key: " + dir +
-                                              "/rogue/foreign/key.pem"),
-      "", 60);
+                                              "/rogue/foreign/key.pem");
+  auto out = swarm.intrude({{"plain", "", "", 50}, {"foreign", foreign_cfg, "", 60}});
+  const std::string& plain = out["plain"];
+  const std::string& foreign = out["foreign"];
   for (const std::string* out : {&plain, &foreign}) {
     EXPECT_TRUE(has(*out, "writer firl/weights created")) << *out;
     EXPECT_TRUE(has(*out, "matched weights=0 export=0")) << *out;
@@ -153,8 +176,8 @@ TEST(Security, ParticipantsWithoutAValidCertificateReachNoAgent) {
   EXPECT_TRUE(has(foreign, "DDS-Security as CN=learner,O=firl")) << foreign;
   EXPECT_TRUE(has(plain, "writer firl/export created")) << plain;
 
-  // Two heartbeats later: still version 7, nothing rejected (nothing arrived).
-  std::this_thread::sleep_for(2500ms);
+  // A heartbeat later (one a second): still version 7, nothing rejected (nothing arrived).
+  std::this_thread::sleep_for(1500ms);
   const auto after = swarm.now();
   for (uint32_t i = 0; i < 2; ++i) {
     ASSERT_TRUE(after.count(i)) << slurp(dir + "/watch.log");
@@ -167,10 +190,10 @@ TEST(Security, ParticipantsWithoutAValidCertificateReachNoAgent) {
 
   // Controls, so that the test can fail: the same tool with an agent's identity reaches the
   // agents with its malformed exports, and with the learner's with its weights.
-  const std::string as_agent = swarm.intrude("agent2", swarm.config(), "agent-2", 70);
-  EXPECT_TRUE(has(as_agent, "matched weights=0 export=2")) << as_agent;
-  EXPECT_TRUE(eventually([&] { return swarm.reached(7, 1); }, 10s)) << slurp(dir + "/watch.log");
-  swarm.intrude("learner", swarm.config(), "learner", 80);
+  out = swarm.intrude({{"agent2", swarm.config(), "agent-2", 70, "firl/export/2"},
+                       {"learner", swarm.config(), "learner", 80}});
+  EXPECT_TRUE(has(out["agent2"], "matched weights=0 export=2")) << out["agent2"];
+  EXPECT_TRUE(has(out["learner"], "matched weights=2 export=0")) << out["learner"];
   EXPECT_TRUE(eventually([&] { return swarm.reached(80, 1); }, 10s)) << slurp(dir + "/watch.log");
 }
 
@@ -181,26 +204,30 @@ TEST(Security, AuthenticatedParticipantWithoutAWeightsGrantCannotPushWeights) {
   ASSERT_TRUE(eventually([&] { return swarm.reached(7, 0); }, 40s))
       << slurp(dir + "/watch.log") << slurp(swarm.agent_log(0));
 
-  // A (compromised) agent's identity: its exports are allowed, its weights writer is not.
-  const std::string agent = swarm.intrude("agent2", swarm.config(), "agent-2", 50);
-  EXPECT_TRUE(has(agent, "writer firl/weights refused")) << agent;
-  EXPECT_TRUE(has(agent, "matched weights=0 export=2")) << agent;
+  // A (compromised) agent's identity: its exports are allowed in its own partition, its weights
+  // writer is not, nor exports in another agent's partition.
   // The viewer's identity (it may only subscribe), as is and with a governance of its own
   // without write access control, signed by a CA it added to its permissions CA file: its own
   // participant then creates the writers, but no agent matches them.
-  const std::string viewer = swarm.intrude("viewer", swarm.config(), "viewer", 60);
-  EXPECT_TRUE(has(viewer, "writer firl/weights refused")) << viewer;
-  EXPECT_TRUE(has(viewer, "writer firl/export refused")) << viewer;
-  const std::string bypass = swarm.intrude(
-      "bypass",
+  const std::string bypass_cfg =
       swarm_config(dir + "/bypass.yaml", "dir: " + dir + "/pki, permissions_ca: " + dir +
                                              "/rogue/bypass_permissions_ca.pem, governance: " + dir +
-                                             "/rogue/bypass_governance.p7s"),
-      "viewer", 70);
-  EXPECT_TRUE(has(bypass, "writer firl/weights created")) << bypass;
-  EXPECT_TRUE(has(bypass, "matched weights=0 export=0")) << bypass;
+                                             "/rogue/bypass_governance.p7s");
+  auto out = swarm.intrude({{"agent2", swarm.config(), "agent-2", 50, "firl/export/2"},
+                            {"agent2_as_0", swarm.config(), "agent-2", 55, "firl/export/0"},
+                            {"viewer", swarm.config(), "viewer", 60},
+                            {"bypass", bypass_cfg, "viewer", 70}});
+  // A (compromised) agent's identity: its exports are allowed in its own partition, its weights
+  // writer is not, nor exports in another agent's partition.
+  EXPECT_TRUE(has(out["agent2"], "writer firl/weights refused")) << out["agent2"];
+  EXPECT_TRUE(has(out["agent2"], "matched weights=0 export=2")) << out["agent2"];
+  EXPECT_TRUE(has(out["agent2_as_0"], "writer firl/export refused")) << out["agent2_as_0"];
+  EXPECT_TRUE(has(out["viewer"], "writer firl/weights refused")) << out["viewer"];
+  EXPECT_TRUE(has(out["viewer"], "writer firl/export refused")) << out["viewer"];
+  EXPECT_TRUE(has(out["bypass"], "writer firl/weights created")) << out["bypass"];
+  EXPECT_TRUE(has(out["bypass"], "matched weights=0 export=0")) << out["bypass"];
 
-  std::this_thread::sleep_for(2500ms);
+  std::this_thread::sleep_for(1500ms);  // a heartbeat later
   const auto after = swarm.now();
   for (uint32_t i = 0; i < 2; ++i) {
     ASSERT_TRUE(after.count(i)) << slurp(dir + "/watch.log");
@@ -212,7 +239,7 @@ TEST(Security, AuthenticatedParticipantWithoutAWeightsGrantCannotPushWeights) {
   }
 
   // Control: the learner's identity may publish weights, and the agents take them.
-  swarm.intrude("learner", swarm.config(), "learner", 80);
+  out = swarm.intrude({{"learner", swarm.config(), "learner", 80}});
   EXPECT_TRUE(eventually([&] { return swarm.reached(80, 1); }, 10s)) << slurp(dir + "/watch.log");
   EXPECT_TRUE(has(slurp(swarm.agent_log(0)), "rejected weights version 81")) << slurp(swarm.agent_log(0));
 }
@@ -254,14 +281,20 @@ TEST(Security, LaunchTrainsASecureSwarm) {
     EXPECT_TRUE(has(log, "DDS-Security as agent-" + std::to_string(i) + " (CN=agent-" + std::to_string(i) + ",O=firl)"))
         << log;
     EXPECT_TRUE(has(log, "from the weights topic")) << log;
+    std::smatch heard;
+    ASSERT_TRUE(std::regex_search(log, heard, std::regex(R"(exports heard ([0-9.]+) per round)"))) << log;
+    EXPECT_GT(std::stod(heard[1]), 0.0) << log;
   }
   // The recorder (identity recorder) heard the encrypted topics.
   const std::string rec = slurp(logs + "record.log");
   std::smatch m;
   ASSERT_TRUE(std::regex_search(rec, m, std::regex(R"(firl/weights\s+(\d+))"))) << rec;
   EXPECT_GT(std::stoul(m[1]), 0u) << rec;
-  ASSERT_TRUE(std::regex_search(rec, m, std::regex(R"(firl/perception\s+(\d+))"))) << rec;
-  EXPECT_GT(std::stoul(m[1]), 0u) << rec;  // the per-agent partitions, through the recorder's wildcard grant
+  // The per-agent partitions, through the recorder's wildcard grant.
+  for (const char* topic : {"perception", "export"}) {
+    ASSERT_TRUE(std::regex_search(rec, m, std::regex(std::string("firl/") + topic + R"(\s+(\d+))"))) << rec;
+    EXPECT_GT(std::stoul(m[1]), 0u) << topic << "\n" << rec;
+  }
 }
 
 TEST(Security, MissingOrBadFilesAreNamed) {
