@@ -11,6 +11,7 @@ PKGS=(
   googletest libgtest-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
   libzstd-dev liblz4-dev
+  libssl-dev openssl
   gnuplot-nox librsvg2-bin procps iproute2 python3
   libcpp-httplib-dev
   chromium
