@@ -111,7 +111,8 @@ struct SecurityConfig {
   std::string identity_ca;      // default <dir>/identity_ca.pem
   std::string permissions_ca;   // default <dir>/permissions_ca.pem
   std::string governance;       // default <dir>/governance.p7s (S/MIME signed by the permissions CA)
-  std::string permissions;      // default <dir>/permissions.p7s (S/MIME signed by the permissions CA)
+  std::string permissions;      // default <dir>/identities/<identity>/permissions.p7s, else <dir>/permissions.p7s
+                                // (S/MIME signed by the permissions CA)
   std::string certificate;      // default <dir>/identities/<identity>/cert.pem (only for a config one process reads)
   std::string private_key;      // default <dir>/identities/<identity>/key.pem (idem)
 };

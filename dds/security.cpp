@@ -148,7 +148,6 @@ SecurityFiles security_files(const config::SecurityConfig& cfg, const std::strin
   f.identity_ca = pick(cfg.identity_ca, "identity_ca.pem");
   f.permissions_ca = pick(cfg.permissions_ca, "permissions_ca.pem");
   f.governance = pick(cfg.governance, "governance.p7s");
-  f.permissions = pick(cfg.permissions, "permissions.p7s");
   if (cfg.certificate.empty() || cfg.private_key.empty()) {
     if (identity.empty())
       fail("no identity for this process: pass --identity NAME, set FIRL_IDENTITY or dds.security.identity "
@@ -157,9 +156,14 @@ SecurityFiles security_files(const config::SecurityConfig& cfg, const std::strin
       fail("identity '" + identity + "': expected a name without '/' (a folder of " + (dir / "identities").string() +
            ")");
   }
-  const fs::path mine = dir / "identities" / identity;
+  const fs::path mine = fs::path("identities") / identity;  // relative to dir
   f.certificate = pick(cfg.certificate, mine / "cert.pem");
   f.private_key = pick(cfg.private_key, mine / "key.pem");
+  // The identity's own permissions document (its grant only: what it presents to its peers),
+  // else the folder's document of every grant.
+  std::error_code ec;
+  const bool own = !identity.empty() && fs::exists(dir / mine / "permissions.p7s", ec);
+  f.permissions = pick(cfg.permissions, own ? mine / "permissions.p7s" : fs::path("permissions.p7s"));
   return f;
 }
 

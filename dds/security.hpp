@@ -6,7 +6,8 @@
 //
 // Layout of the folder (scripts/make_security.sh makes it):
 //   <dir>/identity_ca.pem  <dir>/permissions_ca.pem  <dir>/governance.p7s  <dir>/permissions.p7s
-//   <dir>/identities/<identity>/cert.pem  <dir>/identities/<identity>/key.pem
+//   <dir>/identities/<identity>/cert.pem  key.pem  permissions.p7s (its grant only; when missing,
+//   the identity uses <dir>/permissions.p7s)
 #pragma once
 
 #include <string>

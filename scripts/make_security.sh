@@ -7,9 +7,11 @@
 #   identity_ca.pem       identity CA certificate: signs every process's certificate
 #   permissions_ca.pem    permissions CA certificate: signs governance and permissions
 #   governance.xml/.p7s   domain rules (plain, and S/MIME signed: the one DDS reads)
-#   permissions.xml/.p7s  one grant per identity (plain, and S/MIME signed)
-#   identities/NAME/cert.pem, key.pem   one identity per process: coordinator, learner, recorder,
-#                         viewer, agent-0 .. agent-(N-1), and `agent` for agents started with --id auto
+#   permissions.xml/.p7s  every identity's grant (plain, and S/MIME signed)
+#   identities/NAME/cert.pem, key.pem, permissions.xml/.p7s   one identity per process (its
+#                         certificate, key and a permissions document with its grant only):
+#                         coordinator, learner, recorder, viewer, agent-0 .. agent-(N-1), and
+#                         `agent` for agents started with --id auto
 #   private/              the two CA keys: keep them off the devices
 #
 # Keys are EC P-256, signatures ECDSA-SHA256; certificates and grants are valid for 10 years.
@@ -154,26 +156,40 @@ reader_grant() {  # reader_grant NAME
   grant "$1" "$(allow subscribe "" control decision graph_step weights status)" \
     "$(allow subscribe '*' perception export)"
 }
+# Every grant goes to its identity's own permissions document (what that process presents in
+# the authentication handshake: one grant, not the whole swarm's) and to permissions.xml (all).
+mkdir -p "$work/grants"
 {
+  grant coordinator "$(allow publish "" control graph_step status)" "$(allow publish 'firl/agent/*' perception)" \
+    "$(allow subscribe "" status decision weights)" "$(allow subscribe 'firl/export/*' export)" \
+    > "$work/grants/coordinator"
+  grant learner "$(allow publish "" weights status)" "$(allow subscribe "" graph_step control)" > "$work/grants/learner"
+  reader_grant recorder > "$work/grants/recorder"
+  reader_grant viewer > "$work/grants/viewer"
+  agent_grant agent 'firl/export/*' 'firl/agent/*' > "$work/grants/agent"
+  for ((i = 0; i < n; ++i)); do agent_grant "agent-$i" "firl/export/$i" "firl/agent/$i" > "$work/grants/agent-$i"; done
+}
+permissions_doc() {  # permissions_doc GRANT_FILE...: a permissions document of these grants
   cat <<'XML'
 <?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
 <permissions>
 XML
-  grant coordinator "$(allow publish "" control graph_step status)" "$(allow publish 'firl/agent/*' perception)" \
-    "$(allow subscribe "" status decision weights)" "$(allow subscribe 'firl/export/*' export)"
-  grant learner "$(allow publish "" weights status)" "$(allow subscribe "" graph_step control)"
-  reader_grant recorder
-  reader_grant viewer
-  agent_grant agent 'firl/export/*' 'firl/agent/*'
-  for ((i = 0; i < n; ++i)); do agent_grant "agent-$i" "firl/export/$i" "firl/agent/$i"; done
+  cat "$@"
   printf '</permissions>\n</dds>\n'
-} > "$out/permissions.xml"
+}
+all_grants=()
+for name in "${names[@]}"; do all_grants+=("$work/grants/$name"); done
+permissions_doc "${all_grants[@]}" > "$out/permissions.xml"
+for name in "${names[@]}"; do permissions_doc "$work/grants/$name" > "$out/identities/$name/permissions.xml"; done
 
-# ---- sign both with the permissions CA (S/MIME, text mode: what Fast DDS verifies) ----
-for doc in governance permissions; do
-  openssl smime -sign -text -in "$out/$doc.xml" -out "$out/$doc.p7s" -signer "$out/permissions_ca.pem" \
+# ---- sign them with the permissions CA (S/MIME, text mode: what Fast DDS verifies) ----
+sign() {  # sign DIR/DOC: DIR/DOC.xml -> DIR/DOC.p7s
+  openssl smime -sign -text -in "$1.xml" -out "$1.p7s" -signer "$out/permissions_ca.pem" \
     -inkey "$out/private/permissions_ca_key.pem"
-done
+}
+sign "$out/governance"
+sign "$out/permissions"
+for name in "${names[@]}"; do sign "$out/identities/$name/permissions"; done
 echo "DDS-Security files for ${#names[@]} identities (agents 0..$((n - 1))) in $out"

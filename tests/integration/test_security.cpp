@@ -327,7 +327,7 @@ TEST(Security, MissingOrBadFilesAreNamed) {
   EXPECT_TRUE(has(log, "the permissions file '" + pki + "/permissions.xml' is not an S/MIME signed document")) << log;
   log = agent("no_grant", "dir: " + pki + ", certificate: " + dir + "/rogue/stranger/cert.pem, private_key: " + dir +
                               "/rogue/stranger/key.pem", "0", 1);
-  EXPECT_TRUE(has(log, "the permissions file '" + pki + "/permissions.p7s' has no grant for the subject "
+  EXPECT_TRUE(has(log, "the permissions file '" + pki + "/identities/agent-0/permissions.p7s' has no grant for the subject "
                        "'CN=stranger,O=firl'")) << log;
   log = agent("no_dir", "identity: agent-0", "0", 2);
   EXPECT_TRUE(has(log, "no_dir.yaml:5: key 'dir': expected the folder made by scripts/make_security.sh")) << log;
