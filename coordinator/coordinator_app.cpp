@@ -192,7 +192,11 @@ struct CoordinatorApp::Impl {
       if (agents.size() >= n()) break;
       if (seconds_since(t0) > cfg.coordinator.discovery_timeout_s)
         throw std::runtime_error("agents did not appear within " + std::to_string(cfg.coordinator.discovery_timeout_s) +
-                                 " s (coordinator.discovery_timeout_s): " + missing_agents());
+                                 " s (coordinator.discovery_timeout_s): " + missing_agents() +
+                                 (cfg.dds.security.enabled
+                                      ? " (with DDS-Security, Fast DDS 2.9 sometimes leaves a pair of participants "
+                                        "unmatched; see docs/deploy.md, 'Known limits')"
+                                      : std::string()));
       signal.wait_for(std::chrono::milliseconds(100));
     }
     if (!stopping) log("all " + std::to_string(n()) + " agents present after " + std::to_string(seconds_since(t0)) + " s");
