@@ -28,8 +28,8 @@
 //       Tries to reach the agents: creates a weights writer and an export writer in
 //       EXPORT_PARTITION (default firl/export/*, every agent's; prints "writer TOPIC created", or
 //       "writer TOPIC refused: WHY" when DDS-Security's permissions forbid it), and every 200 ms
-//       for SECONDS publishes valid weights of VERSION, weights of VERSION+1 with a wrong
-//       checksum, and exports with NaN features claiming ids 0..3 (agents count the last two as
+//       for SECONDS publishes valid weights of VERSION (waiting up to 150 ms for their
+//       acknowledgement), weights of VERSION+1 with a wrong checksum, and exports with NaN features claiming ids 0..3 (agents count the last two as
 //       rejected). Ends with "matched weights=M export=E" (the most readers matched at once) and
 //       "sent weights=W export=E". Exits 0.
 //
@@ -343,9 +343,11 @@ int intrude(uint32_t version, double seconds, const std::string& export_partitio
   const auto t0 = Clock::now();
   while (seconds_since(t0) < seconds) {
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    // Both each time (the writer keeps only its last sample for readers that match late).
+    // Both each time (the writer keeps only its last sample for readers that match late); the
+    // good one acknowledged first, or the bad one may replace it before it is sent.
     if (weights_out) {
       if (weights_out->write(good)) ++sent_weights;
+      weights_out->wait_acked(0.15);
       if (weights_out->write(bad)) ++sent_weights;
       matched_weights = std::max(matched_weights, weights_out->matched());
     }
