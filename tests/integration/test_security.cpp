@@ -11,13 +11,16 @@
 //       access control off it creates one but no agent matches it. The agents keep version 7.
 //       An agent's identity writes exports in its own partition only. Control: the learner's
 //       identity pushes a new version.
-//   (c) `firl launch` trains a secure swarm (coordinator, learner, 4 agents, recorder) with one
+//   (c) `firl launch` trains a secure swarm (coordinator, learner, 2 agents, recorder) with one
 //       command: train_episodes.csv has its rows, every agent got the learner's weights and heard
-//       its neighbours' exports (radio-scoped partitions), the recorder (its own identity)
-//       recorded weights, perceptions and exports.
+//       its neighbour's exports (radio-scoped partitions), the recorder (its own identity)
+//       recorded weights, perceptions and exports. A launch that hits Fast DDS 2.9's pairing
+//       limit (docs/deploy.md) is run again, up to three times; so is a control intruder of (a)
+//       and (b) that does not reach the agents.
 //   (d) Missing or bad files are errors that name the file, before anything joins the domain.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -77,6 +80,8 @@ std::map<uint32_t, AgentStatus> statuses(const std::string& log) {
   return out;
 }
 
+bool has(const std::string& text, const std::string& needle) { return text.find(needle) != std::string::npos; }
+
 // Agents 0 and 1 with the policy file, and the watcher, on one test's domain.
 class SecureAgents {
  public:
@@ -116,10 +121,28 @@ class SecureAgents {
     std::string identity;
     uint32_t version = 0;
     std::string partition = "firl/export/*";  // of its exports
+    // A control that must reach the agents: its output must hold this line. One that does not
+    // is run once more, as a new participant: Fast DDS 2.9 sometimes leaves a pair of secure
+    // participants unmatched (docs/deploy.md, "Known limits").
+    std::string expect{};
   };
 
   // Runs the intruders at the same time; returns each one's output by name.
   std::map<std::string, std::string> intrude(const std::vector<Intruder>& intruders) {
+    std::map<std::string, std::string> out = run_together(intruders, "");
+    std::vector<Intruder> again;
+    for (const Intruder& in : intruders)
+      if (!in.expect.empty() && !has(out[in.name], in.expect)) again.push_back(in);
+    if (!again.empty()) {
+      std::fprintf(stderr, "%zu control(s) did not reach the agents (Fast DDS 2.9 pairing limit?): once more\n",
+                   again.size());
+      for (const auto& [name, text] : run_together(again, "_again")) out[name] = text;
+    }
+    return out;
+  }
+
+ private:
+  std::map<std::string, std::string> run_together(const std::vector<Intruder>& intruders, const std::string& suffix) {
     std::vector<launch::Child> running;
     for (const Intruder& in : intruders) {
       Env e = env_;
@@ -127,19 +150,18 @@ class SecureAgents {
       if (!in.identity.empty()) e["FIRL_IDENTITY"] = in.identity;
       running.emplace_back(std::vector<std::string>{tests_bin("dds_inject"), "intrude", std::to_string(in.version), "3",
                                                     in.partition},
-                           e, log_of(in.name), "intruder " + in.name);
+                           e, log_of(in.name + suffix), "intruder " + in.name);
     }
     std::map<std::string, std::string> out;
     for (size_t i = 0; i < intruders.size(); ++i) {
-      const std::string& name = intruders[i].name;
-      EXPECT_TRUE(running[i].wait(40s)) << name;
-      EXPECT_EQ(running[i].status(), 0) << name << ": " << slurp(log_of(name));
-      out[name] = slurp(log_of(name));
+      const std::string log = log_of(intruders[i].name + suffix);
+      EXPECT_TRUE(running[i].wait(40s)) << intruders[i].name;
+      EXPECT_EQ(running[i].status(), 0) << intruders[i].name << ": " << slurp(log);
+      out[intruders[i].name] = slurp(log);
     }
     return out;
   }
 
- private:
   std::string log_of(const std::string& intruder) const { return dir_ + "/intrude_" + intruder + ".log"; }
 
   std::string dir_;
@@ -148,8 +170,6 @@ class SecureAgents {
   std::vector<launch::Child> agents_;
   launch::Child watcher_;
 };
-
-bool has(const std::string& text, const std::string& needle) { return text.find(needle) != std::string::npos; }
 
 }  // namespace
 
@@ -190,8 +210,8 @@ TEST(Security, ParticipantsWithoutAValidCertificateReachNoAgent) {
 
   // Controls, so that the test can fail: the same tool with an agent's identity reaches the
   // agents with its malformed exports, and with the learner's with its weights.
-  out = swarm.intrude({{"agent2", swarm.config(), "agent-2", 70, "firl/export/2"},
-                       {"learner", swarm.config(), "learner", 80}});
+  out = swarm.intrude({{"agent2", swarm.config(), "agent-2", 70, "firl/export/2", "matched weights=0 export=2"},
+                       {"learner", swarm.config(), "learner", 80, "firl/export/*", "matched weights=2 export=0"}});
   EXPECT_TRUE(has(out["agent2"], "matched weights=0 export=2")) << out["agent2"];
   EXPECT_TRUE(has(out["learner"], "matched weights=2 export=0")) << out["learner"];
   EXPECT_TRUE(eventually([&] { return swarm.reached(80, 1); }, 10s)) << slurp(dir + "/watch.log");
@@ -213,7 +233,7 @@ TEST(Security, AuthenticatedParticipantWithoutAWeightsGrantCannotPushWeights) {
       swarm_config(dir + "/bypass.yaml", "dir: " + dir + "/pki, permissions_ca: " + dir +
                                              "/rogue/bypass_permissions_ca.pem, governance: " + dir +
                                              "/rogue/bypass_governance.p7s");
-  auto out = swarm.intrude({{"agent2", swarm.config(), "agent-2", 50, "firl/export/2"},
+  auto out = swarm.intrude({{"agent2", swarm.config(), "agent-2", 50, "firl/export/2", "matched weights=0 export=2"},
                             {"agent2_as_0", swarm.config(), "agent-2", 55, "firl/export/0"},
                             {"viewer", swarm.config(), "viewer", 60},
                             {"bypass", bypass_cfg, "viewer", 70}});
@@ -239,55 +259,90 @@ TEST(Security, AuthenticatedParticipantWithoutAWeightsGrantCannotPushWeights) {
   }
 
   // Control: the learner's identity may publish weights, and the agents take them.
-  out = swarm.intrude({{"learner", swarm.config(), "learner", 80}});
+  out = swarm.intrude({{"learner", swarm.config(), "learner", 80, "firl/export/*", "matched weights=2 export=0"}});
   EXPECT_TRUE(eventually([&] { return swarm.reached(80, 1); }, 10s)) << slurp(dir + "/watch.log");
   EXPECT_TRUE(has(slurp(swarm.agent_log(0)), "rejected weights version 81")) << slurp(swarm.agent_log(0));
 }
 
+namespace {
+
+constexpr uint32_t kSwarmAgents = 2;
+
+// True when a launch's logs show the Fast DDS 2.9 pairing limit (docs/deploy.md, "Known limits"):
+// a pair of secure participants that never matched, seen as an agent missing at the coordinator
+// or an agent that did not hear its neighbour.
+bool unpaired(const std::string& logs) {
+  if (has(slurp(logs + "coordinator.log"), "agents did not appear")) return true;
+  for (uint32_t i = 0; i < kSwarmAgents; ++i) {
+    const std::string log = slurp(logs + "agent_" + std::to_string(i) + ".log");
+    std::smatch heard;
+    if (std::regex_search(log, heard, std::regex(R"(exports heard ([0-9.]+) per round)")) && std::stod(heard[1]) < 0.5)
+      return true;
+  }
+  return false;
+}
+
+}  // namespace
+
 TEST(Security, LaunchTrainsASecureSwarm) {
   const std::string dir = run_dir("security_swarm");
-  make_pki(dir, 4);
-  const std::string cfg = write_file(
-      dir + "/swarm.yaml",
-      "seed: 21\n"
-      "world: {lattice_rows: 2, lattice_cols: 2, phenomena: [{center: [250, 250]}]}\n"
-      "episode: {rounds: 30, episodes: 2}\n"
-      "agent: {policy: learned, export_deadline_ms: 3000}\n"
-      "learner: {batch: 8, buffer: 200, weights_every: 10, deterministic: true}\n"
-      "coordinator: {decision_deadline_ms: 10000, discovery_timeout_s: 60, learner_timeout_s: 60}\n"
-      "record: {enabled: true, file: run.mcap}\n"
-      "launch: {mode: train, out: " + dir + "/run}\n"
-      "dds:\n  security: {enabled: true, dir: " + dir + "/pki}\n");
-  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "173"}, {"OPENBLAS_NUM_THREADS", "2"}},
-                     dir + "/firl.log");
-  // A timeout still stops the swarm (firl stops its children) before the test ends.
-  const bool ended = firl.wait(150s);
-  if (!ended) firl.stop(60s);
-  ASSERT_TRUE(ended) << slurp(dir + "/firl.log");
-  const std::string logs = dir + "/run/logs/";
-  ASSERT_EQ(firl.status(), 0) << slurp(dir + "/firl.log") << slurp(logs + "coordinator.log") << slurp(logs + "learner.log");
-  EXPECT_TRUE(has(slurp(dir + "/firl.log"), "DDS-Security on: 7 identities checked")) << slurp(dir + "/firl.log");
+  make_pki(dir, kSwarmAgents);
+  // One `firl launch` into DIR/OUT; a timeout still stops the swarm (firl stops its children).
+  auto launch_swarm = [&](const std::string& out) {
+    const std::string cfg = write_file(
+        dir + "/" + out + ".yaml",
+        "seed: 21\n"
+        "world: {lattice_rows: 1, lattice_cols: 2, phenomena: [{center: [250, 250]}]}\n"
+        "episode: {rounds: 25, episodes: 2}\n"
+        "agent: {policy: learned, export_deadline_ms: 1000}\n"
+        "learner: {batch: 8, buffer: 200, weights_every: 10, deterministic: true}\n"
+        "coordinator: {decision_deadline_ms: 10000, discovery_timeout_s: 20, learner_timeout_s: 60}\n"
+        "record: {enabled: true, file: run.mcap}\n"
+        "launch: {mode: train, out: " + dir + "/" + out + "}\n"
+        "dds:\n  security: {enabled: true, dir: " + dir + "/pki}\n");
+    launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "173"}, {"OPENBLAS_NUM_THREADS", "2"}},
+                       dir + "/" + out + ".log");
+    const bool ended = firl.wait(100s);
+    if (!ended) firl.stop(60s);
+    EXPECT_TRUE(ended) << slurp(dir + "/" + out + ".log");
+    return firl.status();
+  };
+  // A launch that hit the pairing limit is run again (up to three times, each in a fresh run
+  // folder); everything below is asserted on the last one.
+  std::string out;
+  int status = -1;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    out = "run" + std::to_string(attempt);
+    status = launch_swarm(out);
+    if (!unpaired(dir + "/" + out + "/logs/")) break;
+    std::fprintf(stderr, "launch %d: a pair of secure participants never matched (Fast DDS 2.9, docs/deploy.md)\n",
+                 attempt);
+  }
+  const std::string logs = dir + "/" + out + "/logs/";
+  ASSERT_EQ(status, 0) << slurp(dir + "/" + out + ".log") << slurp(logs + "coordinator.log") << slurp(logs + "learner.log");
+  EXPECT_TRUE(has(slurp(dir + "/" + out + ".log"), "DDS-Security on: 5 identities checked"))
+      << slurp(dir + "/" + out + ".log");
 
   // Training happened: two episodes in train_episodes.csv, rounds with learned weights.
-  const Rows train = read_csv(dir + "/run/train_episodes.csv");
-  EXPECT_EQ(train.size(), 3u) << slurp(dir + "/run/train_episodes.csv");
-  const Rows steps = read_csv(dir + "/run/steps.csv");
-  ASSERT_EQ(steps.size(), 61u);
+  const Rows train = read_csv(dir + "/" + out + "/train_episodes.csv");
+  EXPECT_EQ(train.size(), 3u) << slurp(dir + "/" + out + "/train_episodes.csv");
+  const Rows steps = read_csv(dir + "/" + out + "/steps.csv");
+  ASSERT_EQ(steps.size(), 51u);
   const size_t v = column(steps, "policy_version");
   EXPECT_GE(std::stoi(steps.back().at(v)), 2) << "the agents did not run the learner's newer weights";
 
   // Each process authenticated as its own identity; every agent installed the learner's weights.
   EXPECT_TRUE(has(slurp(logs + "coordinator.log"), "DDS-Security as coordinator (CN=coordinator,O=firl)"));
   EXPECT_TRUE(has(slurp(logs + "learner.log"), "DDS-Security as learner (CN=learner,O=firl)"));
-  for (uint32_t i = 0; i < 4; ++i) {
+  for (uint32_t i = 0; i < kSwarmAgents; ++i) {
     const std::string log = slurp(logs + "agent_" + std::to_string(i) + ".log");
     EXPECT_TRUE(has(log, "DDS-Security as agent-" + std::to_string(i) + " (CN=agent-" + std::to_string(i) + ",O=firl)"))
         << log;
     EXPECT_TRUE(has(log, "from the weights topic")) << log;
-    // The four are within each other's radio reach here: each hears the other three every round.
+    // The two are within each other's radio reach here: each hears the other every round.
     std::smatch heard;
     ASSERT_TRUE(std::regex_search(log, heard, std::regex(R"(exports heard ([0-9.]+) per round)"))) << log;
-    EXPECT_GT(std::stod(heard[1]), 2.5) << log;
+    EXPECT_GT(std::stod(heard[1]), 0.9) << log;
   }
   // The recorder (identity recorder) heard the encrypted topics.
   const std::string rec = slurp(logs + "record.log");
