@@ -9,3 +9,7 @@ if(TARGET firl_dqn)
   add_executable(bench_learner bench_learner.cpp)
   target_link_libraries(bench_learner PRIVATE firl_dqn firl_replay firl_policy)
 endif()
+# bench_weights: weight-push latency from one publisher to N agent processes (no libtorch).
+add_executable(bench_weights bench_weights.cpp)
+target_link_libraries(bench_weights PRIVATE firl_dds firl_config firl_policy firl_process)
+add_dependencies(bench_weights firl-agent)

@@ -1,37 +1,90 @@
 #!/usr/bin/env bash
-# Swarm benchmark: synchronous round rate with a fixed (field-following) policy for N agent
-# processes and in-process, discovery time, and peak RSS per agent process. Prints one table.
-# Usage: bench/swarm_bench.sh [BUILD_DIR] [N ...]     (default N: 25 50 100)
-# Every run uses its own DDS domain on the local (loopback/shared-memory) profile.
+# Swarm benchmark: synchronous round rate with a fixed policy for N agent processes and
+# in-process, the time until all have discovered each other, exports received per agent per round
+# (scoped by the radio, and unscoped for comparison), CPU time, and peak RSS per agent process.
+# Prints one table. Every run uses its own DDS domain on loopback/shared memory only.
+#
+# Usage: bench/swarm_bench.sh [BUILD_DIR] [N ...]              (default N: 25 50 100 200)
+#   FIRL_BENCH_ROUNDS    rounds per run (default 200)
+#   FIRL_BENCH_ALL_NS    N also run with unscoped exports (default "25 100")
+#   FIRL_BENCH_PROFILE   local (default) | discovery-server (starts fast-discovery-server on
+#                        127.0.0.1, UDP on loopback only) | both
+#   FIRL_BENCH_POLICY    random (default: the lattice density stays put, so neighbourhoods keep
+#                        their size as N grows) | field-following (the swarm gathers on the phenomenon)
+#   FIRL_BENCH_DISCOVERY_S  give up on a run whose agents are not all present after this (default 120)
+# The world is the case study's lattice (200 m cells), grown with N (5x5, 5x10, 10x10, 10x20),
+# so density is the same at every N.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD="${1:-build}"; shift || true
-NS=("$@"); [[ ${#NS[@]} -eq 0 ]] && NS=(25 50 100)
-BIN="$BUILD/bin"
+NS=("$@"); [[ ${#NS[@]} -eq 0 ]] && NS=(25 50 100 200)
+BIN="$(cd "$BUILD/bin" && pwd)"
 OUT=$(mktemp -d /tmp/firl-swarm-bench.XXXXXX)
 ROUNDS="${FIRL_BENCH_ROUNDS:-200}"
-domain=180
-printf "machine: %s, %s cores\n" "$(uname -r)" "$(nproc)"
-printf "%-6s %-10s %12s %12s %14s %16s\n" "N" "mode" "discovery_s" "rounds/s" "ms/round/agent" "agent_peak_RSS_MB"
-for n in "${NS[@]}"; do
-  cols=$(( n >= 10 ? 10 : n )); rows=$(( (n + cols - 1) / cols ))
-  for mode in processes inproc; do
-    domain=$((domain + 1))
-    dir="$OUT/n${n}_$mode"; mkdir -p "$dir"
-    agents=$([[ $mode == processes ]] && echo processes || echo inproc)
-    cat > "$dir/swarm.yaml" <<YAML
+ALL_NS=" ${FIRL_BENCH_ALL_NS:-25 100} "
+POLICY="${FIRL_BENCH_POLICY:-random}"
+DISC="${FIRL_BENCH_DISCOVERY_S:-120}"
+case "${FIRL_BENCH_PROFILE:-local}" in
+  local) PROFILES=(local) ;; discovery-server) PROFILES=(discovery-server) ;; both) PROFILES=(local discovery-server) ;;
+  *) echo "FIRL_BENCH_PROFILE: expected local, discovery-server or both, got '${FIRL_BENCH_PROFILE}'" >&2; exit 2 ;;
+esac
+domain=$(( 180 + $$ % 40 ))
+server_pid=""
+cleanup() { [[ -n "$server_pid" ]] && kill "$server_pid" 2>/dev/null || true; }
+trap cleanup EXIT
+
+printf "machine: %s, %s cores, %s; policy %s, %s rounds per run\n" "$(uname -r)" "$(nproc)" \
+  "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')" "$POLICY" "$ROUNDS"
+printf "%-5s %-10s %-16s %-6s %11s %10s %14s %13s %10s %9s\n" "N" "mode" "profile" "scope" "discovery_s" \
+  "rounds/s" "ms/round/agent" "exports/agent" "agent_MB" "cpu_s"
+
+run_one() {  # n mode profile scope
+  local n=$1 mode=$2 profile=$3 scope=$4
+  local rows cols  # a square-ish lattice of exactly n agents
+  rows=$(awk -v n="$n" 'BEGIN {r = int(sqrt(n)); while (n % r) r--; print r}'); cols=$(( n / rows ))
+  domain=$((domain + 1))
+  local dir="$OUT/n${n}_${mode}_${profile}_${scope}"; mkdir -p "$dir"
+  local dds="{export_scope: $scope}"
+  if [[ $profile == discovery-server ]]; then
+    local port=$(( 12000 + domain ))
+    fast-discovery-server -i 0 -l 127.0.0.1 -p "$port" > "$dir/server.log" 2>&1 & server_pid=$!
+    dds="{export_scope: $scope, profile: discovery-server, server: \"127.0.0.1:$port\", interfaces: [127.0.0.1]}"
+  fi
+  cat > "$dir/swarm.yaml" <<YAML
 world: {lattice_rows: $rows, lattice_cols: $cols}
 episode: {rounds: $ROUNDS, episodes: 1}
-agent: {policy: field-following}
-coordinator: {discovery_timeout_s: 120, decision_deadline_ms: 2000}
-launch: {mode: eval, agents: $agents, out: $dir/run}
+agent: {policy: $POLICY, export_deadline_ms: 5000}
+coordinator: {discovery_timeout_s: $DISC, decision_deadline_ms: 10000}
+dds: $dds
+launch: {mode: eval, agents: $mode, out: $dir/run, max_restarts: 0}
 YAML
-    FIRL_DOMAIN=$domain "$BIN/firl" launch "$dir/swarm.yaml" > "$dir/launch.log" 2>&1 || { echo "N=$n $mode failed: $dir"; continue; }
-    wall=$(awk -F, 'NR==2 {print $10}' "$dir/run/episodes.csv")
-    disc=$(grep -o "present after [0-9.]*" "$dir/run/logs/coordinator.log" | awk '{print $3}' || true)
-    rss=$(grep -ho "peak RSS [0-9]*" "$dir"/run/logs/agent_*.log 2>/dev/null | awk '{print $3}' | sort -n | awk '{a[NR]=$1} END {if (NR) print a[int((NR+1)/2)]; else print "-"}')
-    awk -v n="$n" -v m="$mode" -v w="$wall" -v d="${disc:--}" -v r="$rss" -v R="$ROUNDS" \
-      'BEGIN {printf "%-6s %-10s %12s %12.1f %14.3f %16s\n", n, m, d, R / w, 1000 * w / R / n, r}'
+  local ok=1
+  FIRL_DOMAIN=$domain /usr/bin/time -f "%U %S" -o "$dir/time" "$BIN/firl" launch "$dir/swarm.yaml" > "$dir/launch.log" 2>&1 || ok=0
+  cleanup; server_pid=""
+  local cpu; cpu=$(awk '{printf "%.1f", $1 + $2}' "$dir/time" 2>/dev/null || echo -)
+  local disc; disc=$(grep -ho "present after [0-9.]*" "$dir/run/logs/coordinator.log" 2>/dev/null | awk '{printf "%.2f", $3}' || true)
+  if [[ $ok == 0 || ! -s "$dir/run/episodes.csv" ]]; then
+    printf "%-5s %-10s %-16s %-6s %11s %10s %14s %13s %10s %9s   failed: %s\n" "$n" "$mode" "$profile" "$scope" \
+      "${disc:-none}" - - - - "$cpu" "$(tail -1 "$dir/run/logs/coordinator.log" 2>/dev/null | cut -c1-90)"
+    return
+  fi
+  local wall; wall=$(awk -F, 'NR==2 {print $10}' "$dir/run/episodes.csv")
+  local rss heard
+  rss=$(grep -ho "peak RSS [0-9]*" "$dir"/run/logs/agent_*.log 2>/dev/null | awk '{print $3}' | sort -n |
+        awk '{a[NR]=$1} END {if (NR) print a[int((NR+1)/2)]; else print "-"}' || true)
+  heard=$(grep -ho "exports heard [0-9.]*" "$dir"/run/logs/agent_*.log 2>/dev/null | awk '{print $3}' | sort -n |
+          awk '{a[NR]=$1} END {if (NR) printf "%.1f", a[int((NR+1)/2)]; else print "-"}' || true)
+  awk -v n="$n" -v m="$mode" -v p="$profile" -v s="$scope" -v w="$wall" -v d="${disc:--}" -v r="$rss" -v h="$heard" \
+      -v R="$ROUNDS" -v c="$cpu" \
+    'BEGIN {printf "%-5s %-10s %-16s %-6s %11s %10.1f %14.3f %13s %10s %9s\n", n, m, p, s, d, R / w, 1000 * w / R / n, h, r, c}'
+}
+
+for n in "${NS[@]}"; do
+  for profile in "${PROFILES[@]}"; do
+    run_one "$n" processes "$profile" radio
+    if [[ "$ALL_NS" == *" $n "* ]]; then run_one "$n" processes "$profile" all; fi
   done
+  run_one "$n" inproc local radio
 done
-echo "(logs in $OUT)"
+echo "(exports/agent: median over agents of exports received per round; agent_MB: median peak RSS;"
+echo " cpu_s: user+sys of the whole run including discovery; logs in $OUT)"
