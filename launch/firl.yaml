@@ -56,6 +56,8 @@ learner:
 dds:
   profile: local        # local | network | discovery-server
   domain: 0             # FIRL_DOMAIN overrides
+  export_scope: radio   # radio: hear only agents within comm_range + export_margin | all
+  export_margin: 100    # metres
 coordinator:
   decision_deadline_ms: 500
   discovery_timeout_s: 30
