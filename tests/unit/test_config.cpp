@@ -71,6 +71,9 @@ TEST(Config, BadValuesAreRejectedWithWhatIsAllowed) {
   EXPECT_NE(error_of("agent:\n  policy: smart\n").find("expected one of learned|field-following|random"),
             std::string::npos);
   EXPECT_NE(error_of("dds:\n  domain: 999\n").find("key 'domain'"), std::string::npos);
+  EXPECT_NE(error_of("dds:\n  export_scope: cell\n").find("key 'export_scope': expected one of radio|all, got 'cell'"),
+            std::string::npos);
+  EXPECT_NE(error_of("dds:\n  export_margin: -1\n").find("key 'export_margin'"), std::string::npos);
 }
 
 TEST(Config, SyntaxErrorNamesLine) {
@@ -110,4 +113,6 @@ TEST(Config, YamlRoundTripKeepsEveryValue) {
   EXPECT_FALSE(d.learner.deterministic);
   ASSERT_EQ(d.world.phenomena[0].center_uniform.size(), 2u);
   ASSERT_EQ(d.dds.interfaces.size(), 1u);
+  EXPECT_EQ(d.dds.export_scope, ExportScope::kRadio);
+  EXPECT_EQ(load_string(to_yaml(load_string("dds: {export_scope: all, export_margin: 40}\n"))).dds.export_margin, 40.0);
 }
