@@ -7,8 +7,9 @@
 # Usage: bench/swarm_bench.sh [BUILD_DIR] [N ...]              (default N: 25 50 100 200)
 #   FIRL_BENCH_ROUNDS    rounds per run (default 200)
 #   FIRL_BENCH_ALL_NS    N also run with unscoped exports (default "25 100")
-#   FIRL_BENCH_PROFILE   local (default) | discovery-server (starts fast-discovery-server on
-#                        127.0.0.1, UDP on loopback only) | both
+#   FIRL_BENCH_PROFILE   local (default: shared memory + loopback UDP) | local-udp (loopback UDP
+#                        only) | discovery-server (starts fast-discovery-server on 127.0.0.1,
+#                        loopback UDP only) | both (local, discovery-server) | all three
 #   FIRL_BENCH_POLICY    random (default: the lattice density stays put, so neighbourhoods keep
 #                        their size as N grows) | field-following (the swarm gathers on the phenomenon)
 #   FIRL_BENCH_DISCOVERY_S  give up on a run whose agents are not all present after this (default 120)
@@ -25,8 +26,9 @@ ALL_NS=" ${FIRL_BENCH_ALL_NS:-25 100} "
 POLICY="${FIRL_BENCH_POLICY:-random}"
 DISC="${FIRL_BENCH_DISCOVERY_S:-120}"
 case "${FIRL_BENCH_PROFILE:-local}" in
-  local) PROFILES=(local) ;; discovery-server) PROFILES=(discovery-server) ;; both) PROFILES=(local discovery-server) ;;
-  *) echo "FIRL_BENCH_PROFILE: expected local, discovery-server or both, got '${FIRL_BENCH_PROFILE}'" >&2; exit 2 ;;
+  local|local-udp|discovery-server) PROFILES=("${FIRL_BENCH_PROFILE:-local}") ;;
+  both) PROFILES=(local discovery-server) ;; all) PROFILES=(local local-udp discovery-server) ;;
+  *) echo "FIRL_BENCH_PROFILE: expected local, local-udp, discovery-server, both or all, got '${FIRL_BENCH_PROFILE}'" >&2; exit 2 ;;
 esac
 domain=$(( 180 + $$ % 40 ))
 server_pid=""
@@ -44,7 +46,7 @@ run_one() {  # n mode profile scope
   rows=$(awk -v n="$n" 'BEGIN {r = int(sqrt(n)); while (n % r) r--; print r}'); cols=$(( n / rows ))
   domain=$((domain + 1))
   local dir="$OUT/n${n}_${mode}_${profile}_${scope}"; mkdir -p "$dir"
-  local dds="{export_scope: $scope}"
+  local dds="{export_scope: $scope, profile: $profile}"
   if [[ $profile == discovery-server ]]; then
     local port=$(( 12000 + domain ))
     fast-discovery-server -i 0 -l 127.0.0.1 -p "$port" > "$dir/server.log" 2>&1 & server_pid=$!
@@ -61,7 +63,7 @@ YAML
   local ok=1
   FIRL_DOMAIN=$domain /usr/bin/time -f "%U %S" -o "$dir/time" "$BIN/firl" launch "$dir/swarm.yaml" > "$dir/launch.log" 2>&1 || ok=0
   cleanup; server_pid=""
-  local cpu; cpu=$(awk '{printf "%.1f", $1 + $2}' "$dir/time" 2>/dev/null || echo -)
+  local cpu; cpu=$(tail -1 "$dir/time" 2>/dev/null | awk '{printf "%.1f", $1 + $2}' || echo -)
   local disc; disc=$(grep -ho "present after [0-9.]*" "$dir/run/logs/coordinator.log" 2>/dev/null | awk '{printf "%.2f", $3}' || true)
   if [[ $ok == 0 || ! -s "$dir/run/episodes.csv" ]]; then
     printf "%-5s %-10s %-16s %-6s %11s %10s %14s %13s %10s %9s   failed: %s\n" "$n" "$mode" "$profile" "$scope" \

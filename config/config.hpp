@@ -92,14 +92,15 @@ struct LearnerConfig {
   uint32_t checkpoint_every = 1;    // episodes between checkpoints
 };
 
-enum class Profile { kLocal, kNetwork, kDiscoveryServer };
+enum class Profile { kLocal, kLocalUdp, kNetwork, kDiscoveryServer };
 // Which exports an agent subscribes to. radio: only those of the agents the coordinator's radio
 // puts within comm_range + export_margin (each agent writes in a DDS partition of its own), so
 // deliveries per round grow with N x neighbours; all: every agent's (N^2 deliveries per round).
 enum class ExportScope { kRadio, kAll };
 
 struct DdsConfig {
-  Profile profile = Profile::kLocal;   // local: shared memory + UDP on 127.0.0.1 only
+  Profile profile = Profile::kLocal;   // local: shared memory + UDP on 127.0.0.1 only;
+                                       // local-udp: UDP on 127.0.0.1 only (no shared memory)
   uint32_t domain = 0;                 // FIRL_DOMAIN overrides
   std::vector<std::string> interfaces; // network profile: interface addresses to use
   std::string server = "127.0.0.1:11811";  // discovery-server profile: server address:port

@@ -263,7 +263,7 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
 
   Section dds(top.raw("dds"), file, "dds");
   dds.choice<Profile>("profile", cfg.dds.profile,
-                      {{"local", Profile::kLocal}, {"network", Profile::kNetwork},
+                      {{"local", Profile::kLocal}, {"local-udp", Profile::kLocalUdp}, {"network", Profile::kNetwork},
                        {"discovery-server", Profile::kDiscoveryServer}});
   dds.integer("domain", cfg.dds.domain, 0, 232);
   dds.strings("interfaces", cfg.dds.interfaces);
@@ -352,6 +352,7 @@ std::string to_string(FeatureSet f) { return f == FeatureSet::kFirl ? "firl" : "
 std::string to_string(Profile p) {
   switch (p) {
     case Profile::kLocal: return "local";
+    case Profile::kLocalUdp: return "local-udp";
     case Profile::kNetwork: return "network";
     case Profile::kDiscoveryServer: return "discovery-server";
   }

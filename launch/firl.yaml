@@ -54,7 +54,7 @@ learner:
   deterministic: true
   threads: 1
 dds:
-  profile: local        # local | network | discovery-server
+  profile: local        # local | local-udp | network | discovery-server
   domain: 0             # FIRL_DOMAIN overrides
   export_scope: radio   # radio: hear only agents within comm_range + export_margin | all
   export_margin: 100    # metres
