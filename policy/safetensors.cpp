@@ -263,8 +263,9 @@ Weights parse_safetensors(const std::string& bytes, const std::string& file) {
     throw PolicyError(file + ": " + std::to_string(entries.size()) + " tensors, spec " +
                       w.spec.describe() + " needs " + std::to_string(expected.size()));
   for (const auto& [name, shape] : expected) {
+    const std::string& wanted = name;  // C++17 lambdas cannot capture a structured binding
     auto it = std::find_if(entries.begin(), entries.end(),
-                           [&](const Entry& e) { return e.name == name; });
+                           [&](const Entry& e) { return e.name == wanted; });
     if (it == entries.end())
       throw PolicyError(file + ": missing tensor '" + name + "' for spec " + w.spec.describe());
     if (it->shape != shape)
