@@ -5,9 +5,15 @@ project(firl VERSION 0.1.0 LANGUAGES CXX)
 option(FIRL_WITH_TORCH "Build the learner and everything that links libtorch" ON)
 option(FIRL_BUILD_TESTS "Build the tests" ON)
 option(FIRL_BUILD_BENCH "Build the benchmarks" ON)
+option(FIRL_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FIRL_BUILD_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; implies FIRL_SANITIZE)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
-  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  if(FIRL_SANITIZE OR FIRL_BUILD_FUZZ)
+    set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+  else()
+    set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  endif()
 endif()
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -17,6 +23,38 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 add_compile_options(-Wall -Wextra -Wpedantic)
+
+# Sanitizers: every firl target is instrumented (third-party libraries are not); any report
+# aborts the process, so a test with undefined behaviour fails. See fuzz/README.md.
+if(FIRL_SANITIZE OR FIRL_BUILD_FUZZ)
+  set(FIRL_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
+                          -fno-omit-frame-pointer)
+  add_compile_options(${FIRL_SANITIZE_FLAGS})
+  add_link_options(${FIRL_SANITIZE_FLAGS})
+endif()
+if(FIRL_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "FIRL_BUILD_FUZZ needs clang (libFuzzer), but the C++ compiler is "
+                        "${CMAKE_CXX_COMPILER_ID} (${CMAKE_CXX_COMPILER}): configure a fresh build "
+                        "folder with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  include(CheckCXXSourceCompiles)
+  set(CMAKE_REQUIRED_FLAGS "-fsanitize=fuzzer,address,undefined")
+  set(CMAKE_REQUIRED_LINK_OPTIONS "-fsanitize=fuzzer,address,undefined")
+  check_cxx_source_compiles([[
+    #include <cstddef>
+    #include <cstdint>
+    extern "C" int LLVMFuzzerTestOneInput(const uint8_t*, size_t) { return 0; }
+  ]] FIRL_HAVE_LIBFUZZER)
+  unset(CMAKE_REQUIRED_FLAGS)
+  unset(CMAKE_REQUIRED_LINK_OPTIONS)
+  if(NOT FIRL_HAVE_LIBFUZZER)
+    message(FATAL_ERROR "FIRL_BUILD_FUZZ: ${CMAKE_CXX_COMPILER} cannot link -fsanitize=fuzzer,address,"
+                        "undefined; install the clang runtime libraries (Debian: libclang-rt-14-dev)")
+  endif()
+  # Coverage feedback for libFuzzer in every firl library; the fuzz targets link the driver.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Dependencies (Debian 12 packages; scripts/install_deps.sh installs them)
 find_package(fastcdr REQUIRED)
@@ -52,8 +90,13 @@ if(FIRL_WITH_TORCH)
 endif()
 add_subdirectory(launch)
 
-if(FIRL_BUILD_TESTS)
+if(FIRL_BUILD_TESTS OR FIRL_BUILD_FUZZ)
   enable_testing()
+endif()
+if(FIRL_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+if(FIRL_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
