@@ -131,6 +131,9 @@ class Section {
   void finish() const {
     if (!node_ || !node_.IsMap()) return;
     for (const auto& kv : node_) {
+      // A complex key ("? [a, b]", a mapping as a key) can name no setting.
+      if (!kv.first.IsScalar() && !kv.first.IsNull())
+        fail(kv.first, name_, "expected plain names as keys, not a list or a mapping", show(kv.first));
       const std::string k = kv.first.as<std::string>();
       if (!seen_.count(k)) {
         std::string list;

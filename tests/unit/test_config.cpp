@@ -73,6 +73,17 @@ TEST(Config, BadValuesAreRejectedWithWhatIsAllowed) {
   EXPECT_NE(error_of("dds:\n  domain: 999\n").find("key 'domain'"), std::string::npos);
 }
 
+TEST(Config, ComplexKeyIsAConfigError) {
+  // A list or a mapping as a key (found by fuzz/fuzz_config) used to escape as a yaml-cpp
+  // conversion exception without file or line.
+  std::string e = error_of("world:\n  ? [a, b]\n  : 1\n");
+  EXPECT_NE(e.find("t.yaml:2: key 'world': expected plain names as keys, not a list or a mapping, got '[a, b]'"),
+            std::string::npos)
+      << e;
+  e = error_of("{x: 1}: 2\n");
+  EXPECT_NE(e.find("t.yaml:1: key 'top level': expected plain names as keys"), std::string::npos) << e;
+}
+
 TEST(Config, SyntaxErrorNamesLine) {
   std::string e = error_of("world:\n  comm_range: [1, 2\n");
   EXPECT_NE(e.find("t.yaml:"), std::string::npos);
