@@ -110,6 +110,32 @@ class Fields {
   std::string what_;
 };
 
+// The output buffer of a decompression: it grows (doubling, up to the chunk's stated size) only as
+// the decompressor fills it, so a chunk that claims far more than it holds costs no memory.
+class GrowingOutput {
+ public:
+  explicit GrowingOutput(uint64_t size) : size_(size) { out_.resize(std::min<uint64_t>(size_, kInitial)); }
+  // Makes room for more output when the buffer is full and the stated size allows it.
+  void reserve_more() {
+    if (used_ == out_.size() && out_.size() < size_)
+      out_.resize(std::min<uint64_t>(size_, std::max<uint64_t>(kInitial, 2 * out_.size())));
+  }
+  char* free_space() { return out_.data() + used_; }
+  size_t free_bytes() const { return out_.size() - used_; }
+  void produced(size_t n) { used_ += n; }
+  uint64_t used() const { return used_; }
+  std::string take() {
+    out_.resize(used_);
+    return std::move(out_);
+  }
+
+ private:
+  static constexpr uint64_t kInitial = 64 * 1024;
+  uint64_t size_;
+  std::string out_;
+  size_t used_ = 0;
+};
+
 // Decompresses a chunk's records into exactly `size` bytes; throws McapError at `offset`.
 std::string decompress(const std::string& compression, const uint8_t* src, uint64_t n, uint64_t size,
                        uint64_t offset) {
@@ -121,45 +147,59 @@ std::string decompress(const std::string& compression, const uint8_t* src, uint6
                                   std::to_string(size));
     return std::string(reinterpret_cast<const char*>(src), n);
   }
-  std::string out;
+  GrowingOutput out(size);
   if (compression == "zstd") {
     const unsigned long long declared = ZSTD_getFrameContentSize(src, n);
     if (declared == ZSTD_CONTENTSIZE_ERROR) throw McapError(offset, "chunk: not a valid zstd frame");
     if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared != size)
       throw McapError(offset, "chunk: zstd frame holds " + std::to_string(declared) + " bytes but the chunk says " +
                                   std::to_string(size));
-    out.resize(size);
-    const size_t got = ZSTD_decompress(out.data(), out.size(), src, n);
-    if (ZSTD_isError(got)) throw McapError(offset, std::string("chunk: zstd: ") + ZSTD_getErrorName(got));
-    if (got != size)
-      throw McapError(offset, "chunk: decompressed to " + std::to_string(got) + " bytes, expected " +
-                                  std::to_string(size));
-    return out;
-  }
-  if (compression == "lz4") {
+    std::unique_ptr<ZSTD_DCtx, decltype(&ZSTD_freeDCtx)> ctx(ZSTD_createDCtx(), &ZSTD_freeDCtx);
+    if (!ctx) throw McapError(offset, "chunk: cannot create a zstd decompression context");
+    ZSTD_inBuffer in{src, static_cast<size_t>(n), 0};
+    // Frame after frame until the input is used up; a call that moves nothing ends it early.
+    for (;;) {
+      out.reserve_more();
+      ZSTD_outBuffer o{out.free_space(), out.free_bytes(), 0};
+      const size_t in_before = in.pos;
+      const size_t ret = ZSTD_decompressStream(ctx.get(), &o, &in);
+      if (ZSTD_isError(ret)) throw McapError(offset, std::string("chunk: zstd: ") + ZSTD_getErrorName(ret));
+      out.produced(o.pos);
+      if (ret == 0 && in.pos == in.size) break;
+      if (o.pos == 0 && in.pos == in_before) {
+        if (out.used() == size)
+          throw McapError(offset, "chunk: zstd frame holds more than the chunk's uncompressed size");
+        throw McapError(offset, "chunk: zstd frame ends early");
+      }
+    }
+  } else if (compression == "lz4") {
     LZ4F_dctx* ctx = nullptr;
     if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION)))
       throw McapError(offset, "chunk: cannot create an lz4 decompression context");
     std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> guard(ctx, &LZ4F_freeDecompressionContext);
-    out.resize(size);
-    size_t in_pos = 0, out_pos = 0;
-    size_t ret = 1;
-    while (ret != 0) {
-      size_t in_n = n - in_pos, out_n = size - out_pos;
-      if (in_n == 0) throw McapError(offset, "chunk: lz4 frame ends early");
-      ret = LZ4F_decompress(ctx, out.data() + out_pos, &out_n, src + in_pos, &in_n, nullptr);
+    size_t in_pos = 0;
+    // Until the frame ends; a call that moves nothing ends it early.
+    for (;;) {
+      out.reserve_more();
+      size_t in_n = n - in_pos, out_n = out.free_bytes();
+      const size_t ret = LZ4F_decompress(ctx, out.free_space(), &out_n, src + in_pos, &in_n, nullptr);
       if (LZ4F_isError(ret)) throw McapError(offset, std::string("chunk: lz4: ") + LZ4F_getErrorName(ret));
       in_pos += in_n;
-      out_pos += out_n;
-      if (ret != 0 && out_pos == size && in_n == 0 && out_n == 0)
-        throw McapError(offset, "chunk: lz4 frame holds more than the chunk's uncompressed size");
+      out.produced(out_n);
+      if (ret == 0) break;
+      if (in_n == 0 && out_n == 0) {
+        if (out.used() == size)
+          throw McapError(offset, "chunk: lz4 frame holds more than the chunk's uncompressed size");
+        throw McapError(offset, "chunk: lz4 frame ends early");
+      }
     }
-    if (out_pos != size)
-      throw McapError(offset, "chunk: decompressed to " + std::to_string(out_pos) + " bytes, expected " +
-                                  std::to_string(size));
-    return out;
+  } else {
+    throw McapError(offset, "chunk: unknown compression '" + compression + "'");
   }
-  throw McapError(offset, "chunk: unknown compression '" + compression + "'");
+  if (out.used() != size)
+    throw McapError(offset, "chunk: decompressed to " + std::to_string(out.used()) + " bytes, expected " +
+                                std::to_string(size));
+  return out.take();
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // and corrupted or truncated files, which must give an McapError with an offset, never a crash.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -275,6 +276,40 @@ TEST(McapReader, GarbageAndEmptyInputs) {
     } catch (const McapError&) {
     }
   }
+}
+
+TEST(McapReader, ChunkClaimingAHugeSizeAllocatesOnlyWhatItHolds) {
+  // Found by fuzz/fuzz_mcap: a compressed chunk whose uncompressed_size field claims up to 1 GiB
+  // made the reader allocate (and zero) that much before decompressing a few bytes.
+  const std::string path = temp_path("huge");
+  write_sample(path, Compression::kLz4, 10, 1 << 20);  // one lz4 chunk
+  std::string bytes = slurp(path);
+  std::remove(path.c_str());
+  size_t pos = kMagicSize, chunk = 0;
+  while (pos < bytes.size()) {
+    uint64_t len = 0;
+    std::memcpy(&len, bytes.data() + pos + 1, 8);
+    if (bytes[pos] == 0x06) {
+      chunk = pos;
+      break;
+    }
+    pos += kRecordPrefix + len;
+  }
+  ASSERT_GT(chunk, 0u);
+  const uint64_t claimed = uint64_t{1} << 30;
+  std::memcpy(&bytes[chunk + kRecordPrefix + 16], &claimed, 8);  // after the start and end times
+  rusage before{}, after{};
+  getrusage(RUSAGE_SELF, &before);
+  try {
+    McapReader::from_bytes(bytes);
+    FAIL() << "no error";
+  } catch (const McapError& e) {
+    EXPECT_EQ(e.offset(), chunk);
+    EXPECT_NE(std::string(e.what()).find("expected 1073741824"), std::string::npos) << e.what();
+  }
+  getrusage(RUSAGE_SELF, &after);
+  EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 64 * 1024) << "peak RSS grew by " << after.ru_maxrss - before.ru_maxrss
+                                                            << " KiB";
 }
 
 TEST(McapWriter, CompleteChunksSurviveAnUnclosedFile) {
