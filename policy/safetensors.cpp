@@ -168,6 +168,8 @@ Weights parse_safetensors(const std::string& bytes, const std::string& file) {
   } catch (const nlohmann::json::parse_error& e) {
     throw PolicyError(file + ": bad JSON header at offset " + std::to_string(8 + e.byte) + ": " +
                       e.what());
+  } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
+    throw PolicyError(file + ": bad JSON header at offset 8: " + e.what());
   }
   if (!header.is_object())
     throw PolicyError(file + ": offset 8: header is not a JSON object");

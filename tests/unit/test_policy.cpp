@@ -236,6 +236,8 @@ TEST(Safetensors, SemanticCorruptionsArePolicyErrors) {
   expect_rejected(with_header(good, h.substr(0, h.size() / 2)), "half header");
   expect_rejected(with_header(good, "[1,2,3]"), "array header");
   expect_rejected(with_header(good, "{}"), "empty header");
+  // A number too large for a double (found by fuzz/fuzz_safetensors): nlohmann's out_of_range.
+  expect_rejected(with_header(good, replace_once(h, "{", "{\"x\":1e999,")), "number overflow");
   // Missing metadata, or a metadata key.
   expect_rejected(with_header(good, replace_once(h, "\"__metadata__\"", "\"__metadatx__\"")), "no metadata");
   expect_rejected(with_header(good, replace_once(h, "\"hidden2\"", "\"hidden3\"")), "no hidden2");
