@@ -1,6 +1,7 @@
 // Fuzzes the MCAP reader (recorder/mcap_reader.cpp) in both modes: any bytes are either read or
 // an McapError; whatever was read can be walked (every message byte is touched, so a reference
 // out of its buffer is an AddressSanitizer report), and recovery keeps what strict reading keeps.
+// Each input is also read with its CRCs zeroed, to get past them.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -34,6 +35,27 @@ size_t walk(const fr::McapReader& r) {
   return n;
 }
 
+// The input with the CRC of every chunk, of the data section and of the summary set to 0 ("not
+// computed", which the reader accepts): mutated inputs then also reach the parsing of a chunk's
+// records instead of all stopping at its CRC check.
+std::string without_crcs(std::string bytes) {
+  size_t pos = fr::kMagicSize;
+  while (pos < bytes.size() && bytes.size() - pos >= fr::kRecordPrefix) {
+    const auto op = static_cast<fr::Op>(bytes[pos]);
+    uint64_t len = 0;
+    for (int i = 0; i < 8; ++i) len |= static_cast<uint64_t>(static_cast<unsigned char>(bytes[pos + 1 + i])) << (8 * i);
+    const size_t content = pos + fr::kRecordPrefix;
+    if (len > bytes.size() - content) break;
+    size_t crc_at = 0;
+    if (op == fr::Op::kChunk) crc_at = content + 24;   // after start time, end time, size
+    if (op == fr::Op::kDataEnd) crc_at = content;
+    if (op == fr::Op::kFooter) crc_at = content + 16;  // after summary_start, summary_offset_start
+    if (crc_at != 0 && crc_at + 4 <= content + len) bytes.replace(crc_at, 4, 4, '\0');
+    pos = content + len;
+  }
+  return bytes;
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -54,6 +76,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (strict_ok) require(r.complete() && n == strict_messages, "recovery keeps what strict reading keeps");
   } catch (const fr::McapError&) {
     require(!strict_ok, "recovery reads what strict reading reads");
+  }
+  // Once more without the CRCs, when that changes the input.
+  if (size >= fr::kMagicSize) {
+    const std::string unchecked = without_crcs(bytes);
+    if (unchecked != bytes) {
+      try {
+        walk(fr::McapReader::from_bytes(unchecked, fr::ReadMode::kStrict, "fuzz.mcap"));
+      } catch (const fr::McapError&) {
+      }
+    }
   }
   return 0;
 }
