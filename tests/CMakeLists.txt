@@ -1,7 +1,10 @@
-# Test helpers: firl_unit_test(NAME SOURCES ... LIBS ...) builds one gtest binary labelled `unit`.
+# Test helpers: firl_unit_test(NAME SOURCES ... LIBS ...) builds one gtest binary labelled `unit`;
+# the target firl_unit_tests builds them all (and only them), e.g. for the sanitizer build.
+add_custom_target(firl_unit_tests)
 function(firl_unit_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
+  add_dependencies(firl_unit_tests ${name})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
