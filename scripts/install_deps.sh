@@ -5,6 +5,7 @@ set -euo pipefail
 
 PKGS=(
   build-essential cmake ninja-build pkg-config
+  clang libclang-rt-14-dev llvm  # fuzz + sanitizer builds: libFuzzer, ASan/UBSan runtimes, llvm-symbolizer
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libtorch-dev libopenblas0-pthread
   libeigen3-dev libyaml-cpp-dev
