@@ -127,6 +127,19 @@ TEST_P(McapRoundTrip, EverythingComesBack) {
   std::remove(path.c_str());
 }
 
+TEST_P(McapRoundTrip, ChunksOfSeveralHundredKilobytes) {
+  // One chunk of ~700 KB: decompression grows its output buffer (64 KiB first) several times.
+  const std::string path = temp_path(std::string("big_") + compression_name(GetParam()));
+  const auto sent = write_sample(path, GetParam(), 4000, 1 << 20);
+  const McapReader r = McapReader::open(path);
+  std::remove(path.c_str());
+  EXPECT_TRUE(r.complete());
+  EXPECT_EQ(r.chunk_count(), 1u);
+  const auto got = r.messages();
+  ASSERT_EQ(got.size(), sent.size());
+  expect_same(sent, got, sent.size());
+}
+
 INSTANTIATE_TEST_SUITE_P(Compressions, McapRoundTrip,
                          ::testing::Values(Compression::kNone, Compression::kZstd, Compression::kLz4),
                          [](const auto& info) { return std::string(info.param == Compression::kNone ? "none" : compression_name(info.param)); });
