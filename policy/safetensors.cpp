@@ -168,6 +168,8 @@ Weights parse_safetensors(const std::string& bytes, const std::string& file) {
   } catch (const nlohmann::json::parse_error& e) {
     throw PolicyError(file + ": bad JSON header at offset " + std::to_string(8 + e.byte) + ": " +
                       e.what());
+  } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
+    throw PolicyError(file + ": bad JSON header at offset 8: " + e.what());
   }
   if (!header.is_object())
     throw PolicyError(file + ": offset 8: header is not a JSON object");
@@ -263,8 +265,9 @@ Weights parse_safetensors(const std::string& bytes, const std::string& file) {
     throw PolicyError(file + ": " + std::to_string(entries.size()) + " tensors, spec " +
                       w.spec.describe() + " needs " + std::to_string(expected.size()));
   for (const auto& [name, shape] : expected) {
+    const std::string& wanted = name;  // C++17 lambdas cannot capture a structured binding
     auto it = std::find_if(entries.begin(), entries.end(),
-                           [&](const Entry& e) { return e.name == name; });
+                           [&](const Entry& e) { return e.name == wanted; });
     if (it == entries.end())
       throw PolicyError(file + ": missing tensor '" + name + "' for spec " + w.spec.describe());
     if (it->shape != shape)
