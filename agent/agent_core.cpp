@@ -98,6 +98,7 @@ Export AgentCore::begin_round(const Perception& p, double now_s) {
   export_.agent_id = id_;
   export_.episode = episode_;
   export_.round = p.round;
+  export_.run = p.run;
   export_.position = p.position;
   export_.zeta = p.zeta;
   export_.source = f.source;
@@ -134,6 +135,7 @@ Decision AgentCore::decide(const std::vector<Export>& neighbour_exports_this_rou
   d.agent_id = id_;
   d.episode = episode_;
   d.round = perception_.round;
+  d.run = perception_.run;
   if (explore_.uniform() < epsilon_) {
     d.action = static_cast<uint16_t>(explore_.below(world_.num_actions()));
     d.explored = true;

@@ -60,6 +60,9 @@ class AgentCore {
   // stream from stream_seed(seed, id, episode, kExplorationSalt) (and a RandomPolicy's from
   // kRandomPolicySalt), and sets ε.
   void start_episode(uint32_t episode, uint64_t seed, float epsilon);
+  // Forgets every held-back export, of any episode: a new coordinator run has begun and nothing
+  // heard in the old one counts (start_episode keeps those of this and the next episode).
+  void drop_held() { held_.clear(); }
 
   // Phase 1: evaluates Γ with the neighbour table and returns this round's export. Neighbours
   // silent for longer than the configured rounds or seconds (as of p.round and now_s) drop out

@@ -7,6 +7,7 @@ void to_wire(const Perception& in, msg::Perception& out) {
   out.agent_id(in.agent_id);
   out.episode(in.episode);
   out.round(in.round);
+  out.run(in.run);
   out.x(in.position.x);
   out.y(in.position.y);
   out.zeta(in.zeta);
@@ -23,6 +24,7 @@ void from_wire(const msg::Perception& in, Perception& out) {
   out.agent_id = in.agent_id();
   out.episode = in.episode();
   out.round = in.round();
+  out.run = in.run();
   out.position = {in.x(), in.y()};
   out.zeta = in.zeta();
   out.neighbours.resize(in.neighbours().size());
@@ -38,6 +40,7 @@ void to_wire(const Export& in, msg::Export& out) {
   out.agent_id(in.agent_id);
   out.episode(in.episode);
   out.round(in.round);
+  out.run(in.run);
   out.x(in.position.x);
   out.y(in.position.y);
   out.zeta(in.zeta);
@@ -51,6 +54,7 @@ void from_wire(const msg::Export& in, Export& out) {
   out.agent_id = in.agent_id();
   out.episode = in.episode();
   out.round = in.round();
+  out.run = in.run();
   out.position = {in.x(), in.y()};
   out.zeta = in.zeta();
   out.source = in.source();
@@ -63,6 +67,7 @@ void to_wire(const Decision& in, msg::Decision& out) {
   out.agent_id(in.agent_id);
   out.episode(in.episode);
   out.round(in.round);
+  out.run(in.run);
   out.action(in.action);
   out.explored(in.explored);
   out.policy_version(in.policy_version);
@@ -73,6 +78,7 @@ void from_wire(const msg::Decision& in, Decision& out) {
   out.agent_id = in.agent_id();
   out.episode = in.episode();
   out.round = in.round();
+  out.run = in.run();
   out.action = in.action();
   out.explored = in.explored();
   out.policy_version = in.policy_version();
@@ -83,6 +89,7 @@ void from_wire(const msg::Decision& in, Decision& out) {
 void to_wire(const GraphStep& in, msg::GraphStep& out) {
   out.episode(in.episode);
   out.round(in.round);
+  out.run(in.run);
   out.last(in.last);
   out.num_nodes(in.num_nodes);
   out.feature_dim(in.feature_dim);
@@ -100,6 +107,7 @@ void to_wire(const GraphStep& in, msg::GraphStep& out) {
 void from_wire(const msg::GraphStep& in, GraphStep& out) {
   out.episode = in.episode();
   out.round = in.round();
+  out.run = in.run();
   out.last = in.last();
   out.num_nodes = in.num_nodes();
   out.feature_dim = in.feature_dim();
@@ -144,6 +152,7 @@ void to_wire(const Control& in, msg::Control& out) {
   out.kind(static_cast<uint8_t>(in.kind));
   out.mode(static_cast<uint8_t>(in.mode));
   out.episode(in.episode);
+  out.run(in.run);
   out.num_agents(in.num_agents);
   out.seed(in.seed);
   out.epsilon(in.epsilon);
@@ -154,6 +163,7 @@ void from_wire(const msg::Control& in, Control& out) {
   out.kind = static_cast<ControlKind>(in.kind());
   out.mode = static_cast<RunMode>(in.mode());
   out.episode = in.episode();
+  out.run = in.run();
   out.num_agents = in.num_agents();
   out.seed = in.seed();
   out.epsilon = in.epsilon();
@@ -166,6 +176,7 @@ void to_wire(const Status& in, msg::Status& out) {
   out.id(in.id);
   out.episode(in.episode);
   out.round(in.round);
+  out.run(in.run);
   out.policy_version(in.policy_version);
   out.updates(in.updates);
   out.loss(in.loss);
@@ -177,6 +188,7 @@ void from_wire(const msg::Status& in, Status& out) {
   out.id = in.id();
   out.episode = in.episode();
   out.round = in.round();
+  out.run = in.run();
   out.policy_version = in.policy_version();
   out.updates = in.updates();
   out.loss = in.loss();

@@ -25,6 +25,7 @@ struct NeighbourSense {
 struct Perception {
   uint32_t episode = 0;
   uint32_t round = 0;
+  uint64_t run = 0;                     // the coordinator run that sent it (see Control::run)
   uint32_t agent_id = 0;
   Vec2 position;                        // metres
   double zeta = 0.0;                    // phenomenon value at the agent
@@ -41,6 +42,7 @@ struct Export {
   uint32_t agent_id = 0;
   uint32_t episode = 0;
   uint32_t round = 0;
+  uint64_t run = 0;            // the run of the perception it answers
   Vec2 position;
   double zeta = 0.0;
   bool source = false;
@@ -54,6 +56,7 @@ struct Decision {
   uint32_t agent_id = 0;
   uint32_t episode = 0;
   uint32_t round = 0;
+  uint64_t run = 0;             // the run of the perception it answers
   uint16_t action = 0;          // heading * speeds + speed
   bool explored = false;        // true when the action was drawn by epsilon
   uint32_t policy_version = 0;  // 0: the hand-designed policy, no weights
@@ -66,6 +69,7 @@ struct Decision {
 struct GraphStep {
   uint32_t episode = 0;
   uint32_t round = 0;
+  uint64_t run = 0;                  // the coordinator run (see Control::run)
   bool last = false;                 // last round of the episode
   uint16_t num_nodes = 0;
   uint16_t feature_dim = 0;
@@ -107,10 +111,18 @@ enum class ControlKind : uint8_t {
 enum class RunMode : uint8_t { kTrain = 0, kEval = 1, kDeploy = 2 };
 
 // Coordinator -> everyone: episode lifecycle, mode and exploration.
+//
+// Runs: every start of firl-coordinator draws a fresh non-zero run id, and everything of its
+// rounds carries it (control, perceptions, graph steps; agents copy it from the perception into
+// their exports and decisions; the learner's acknowledgements name the run they belong to).
+// A coordinator that was killed and started again may play episode numbers it has played
+// before (from 0 again, or the unfinished episode with --resume), so episode and round cannot
+// tell a new coordinator's traffic from the dead one's: the run can. 0 means no run (tools).
 struct Control {
   ControlKind kind = ControlKind::kEpisodeStart;
   RunMode mode = RunMode::kTrain;
   uint32_t episode = 0;
+  uint64_t run = 0;             // the coordinator run that sent it
   uint32_t num_agents = 0;
   uint64_t seed = 0;
   float epsilon = 0.0f;
@@ -126,6 +138,8 @@ struct Status {
   uint32_t id = 0;               // agent id; 0 for singletons
   uint32_t episode = 0;
   uint32_t round = 0;            // last round handled (learner: last graph step trained on)
+  uint64_t run = 0;              // agent: the run it is in; learner: run of that graph step;
+                                 // coordinator: its own
   uint32_t policy_version = 0;
   uint64_t updates = 0;          // learner: DQN updates done
   float loss = 0.0f;             // learner: last mean loss
