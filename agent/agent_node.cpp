@@ -59,7 +59,21 @@ struct AgentNode::Impl {
   bool episode_started = false;
   std::optional<Control> pending_start;   // newest episode start not yet applied
   std::optional<Perception> pending;      // newest perception not yet handled
-  std::map<uint32_t, Export> latest;      // newest export of each sender
+  std::map<uint32_t, Export> latest;      // newest export of each sender, of the current run
+
+  // Coordinator runs (protocol/messages.hpp, Control). When the coordinator dies the agent just
+  // goes on blocking on its DDS waits (a wake-up every 200 ms and a heartbeat a second); when one
+  // starts again, its first episode start carries a run id this agent has not been in, and that
+  // alone decides: the agent starts that episode afresh whatever its number (the core reset, the
+  // old run's neighbour exports and held-back exports forgotten) and retires the old run, whose
+  // late traffic is then dropped. Perceptions and exports of a run whose start has not arrived
+  // yet wait for it (topics are not ordered with one another). A re-sent start of the current
+  // run (late joiners get one) restarts nothing.
+  uint64_t current_run = 0;         // the run this agent takes part in (0: none yet)
+  std::set<uint64_t> retired;       // runs this agent has left
+  std::vector<Export> early;        // exports of a run not started here yet, in arrival order
+  Clock::time_point last_perception = Clock::now();
+  bool told_waiting = false;        // "waiting for the coordinator" logged since the last perception
 
   // Exports arrive on the DDS listener thread. They queue here, and the main thread is woken only
   // when the last awaited neighbour export of the current round has come: one wake-up per round
@@ -68,7 +82,8 @@ struct AgentNode::Impl {
   std::vector<Export> inbox;
   bool awaiting = false;
   uint32_t await_episode = 0, await_round = 0;
-  std::set<uint32_t> await_ids;  // neighbours whose export of (await_episode, await_round) is missing
+  uint64_t await_run = 0;
+  std::set<uint32_t> await_ids;  // neighbours whose export of (await_run, await_episode, await_round) is missing
 
   // Cheap checks on the listener thread, so that a malformed export never stands in for the real
   // one it claims to be (the core validates fully on the main thread).
@@ -81,7 +96,7 @@ struct AgentNode::Impl {
     bool wake = false;
     {
       std::lock_guard<std::mutex> lk(inbox_mu);
-      if (awaiting && plausible(e) && e.episode == await_episode && e.round == await_round &&
+      if (awaiting && plausible(e) && e.run == await_run && e.episode == await_episode && e.round == await_round &&
           await_ids.erase(e.agent_id) && await_ids.empty())
         wake = true;
       inbox.push_back(std::move(e));
@@ -216,10 +231,41 @@ struct AgentNode::Impl {
     s.id = id;
     s.episode = core->episode();
     s.round = last_round;
+    s.run = current_run;
     s.policy_version = core->policy().version();
     s.rejected = core->rejected().total() + weights_rejected;
     status_out->write(s);
     last_heartbeat = Clock::now();
+  }
+
+  // True when `a` (of run a_run) supersedes `b` (of run b_run): within one run the later
+  // (episode, round); between runs, one of a run other than the current one (a new coordinator).
+  bool supersedes(uint64_t a_run, uint32_t a_ep, uint32_t a_round, uint64_t b_run, uint32_t b_ep,
+                  uint32_t b_round) const {
+    if (a_run != b_run) return a_run != current_run;
+    return a_ep > b_ep || (a_ep == b_ep && a_round >= b_round);
+  }
+  // A coordinator run other than the current one has announced an episode: stop waiting.
+  bool new_run_announced() const { return pending_start && pending_start->run != current_run; }
+
+  // Moves neighbour exports into the core and `latest`; those of another run wait in `early`
+  // (a retired run's are dropped).
+  void take_exports(std::vector<Export>& es) {
+    for (auto& e : es) {
+      if (e.agent_id == id) continue;
+      if (e.run != current_run) {
+        if (retired.count(e.run) == 0) {
+          if (early.size() >= 4 * size_t(cfg.world.num_agents())) early.erase(early.begin());
+          early.push_back(std::move(e));
+        }
+        continue;
+      }
+      if (!core->accept_export(e, now_s())) continue;  // rejected and counted: never reaches a decision
+      auto it = latest.find(e.agent_id);
+      if (it == latest.end() || e.episode > it->second.episode ||
+          (e.episode == it->second.episode && e.round >= it->second.round))
+        latest[e.agent_id] = std::move(e);
+    }
   }
 
   // Drains every input except perceptions; applies controls and weights.
@@ -227,9 +273,11 @@ struct AgentNode::Impl {
     std::vector<Control> cs;
     control_in->take(cs);
     for (auto& c : cs) {
-      // A shutdown counts only once this agent has taken part in the run (see the learner).
+      if (retired.count(c.run)) continue;  // a coordinator this agent has left
+      // A shutdown counts only once this agent has taken part in a run (see the learner).
       if (c.kind == ControlKind::kShutdown && episode_started) shutdown = true;
-      if (c.kind == ControlKind::kEpisodeStart && (!pending_start || c.episode >= pending_start->episode))
+      if (c.kind == ControlKind::kEpisodeStart &&
+          (!pending_start || supersedes(c.run, c.episode, 0, pending_start->run, pending_start->episode, 0)))
         pending_start = c;
     }
     std::vector<WeightsMsg> ws;
@@ -252,31 +300,48 @@ struct AgentNode::Impl {
       std::lock_guard<std::mutex> lk(inbox_mu);
       es.swap(inbox);
     }
-    for (auto& e : es) {
-      if (e.agent_id == id) continue;
-      if (!core->accept_export(e, now_s())) continue;  // rejected and counted: never reaches a decision
-      auto it = latest.find(e.agent_id);
-      if (it == latest.end() || e.episode > it->second.episode ||
-          (e.episode == it->second.episode && e.round >= it->second.round))
-        latest[e.agent_id] = std::move(e);
-    }
+    take_exports(es);
     std::vector<Perception> ps;
     perception_in->take(ps);
     for (auto& p : ps) {
-      if (p.agent_id != id) continue;
-      if (!pending || p.episode > pending->episode || (p.episode == pending->episode && p.round > pending->round))
+      if (p.agent_id != id || retired.count(p.run)) continue;
+      last_perception = Clock::now();
+      told_waiting = false;
+      if (!pending || supersedes(p.run, p.episode, p.round, pending->run, pending->episode, pending->round))
         pending = std::move(p);
     }
   }
 
-  // Starts the episode a control message announced, if newer than the current one.
+  // Starts the episode a control message announced, if newer than the current one or of a new run.
   void apply_episode_start() {
     if (!pending_start) return;
-    if (!episode_started || pending_start->episode != core->episode()) {
-      core->start_episode(pending_start->episode, pending_start->seed, pending_start->epsilon);
+    const Control s = *pending_start;
+    pending_start.reset();
+    if (s.run != current_run) {
+      // A coordinator run this agent has not been in: start afresh, whatever the episode number.
+      char line[160];
+      std::snprintf(line, sizeof line, "coordinator run %016llx: episode %u%s", static_cast<unsigned long long>(s.run),
+                    s.episode, current_run != 0 ? " (the earlier run is over: starting afresh)" : "");
+      log(line);
+      if (current_run != 0) retired.insert(current_run);
+      current_run = s.run;
+      latest.clear();
+      core->drop_held();
+      core->start_episode(s.episode, s.seed, s.epsilon);
+      episode_started = true;
+      if (pending && retired.count(pending->run)) pending.reset();
+      // What this run's neighbours sent before its start reached this agent.
+      std::vector<Export> mine;
+      for (auto& e : early)
+        if (e.run == current_run) mine.push_back(std::move(e));
+      early.erase(std::remove_if(early.begin(), early.end(),
+                                 [this](const Export& e) { return e.run == current_run || retired.count(e.run) > 0; }),
+                  early.end());
+      take_exports(mine);
+    } else if (!episode_started || s.episode != core->episode()) {
+      core->start_episode(s.episode, s.seed, s.epsilon);
       episode_started = true;  // `latest` stays: exports carry their episode and round
     }
-    pending_start.reset();
   }
 
   // This round's exports of the perceived neighbours that have arrived.
@@ -285,7 +350,7 @@ struct AgentNode::Impl {
     missing = 0;
     for (const auto& n : p.neighbours) {
       auto it = latest.find(n.id);
-      if (it != latest.end() && it->second.episode == p.episode &&
+      if (it != latest.end() && it->second.run == p.run && it->second.episode == p.episode &&
           (opt.asynchronous || it->second.round == p.round))
         out.push_back(it->second);
       else
@@ -316,16 +381,20 @@ struct AgentNode::Impl {
         await_ids.clear();
         for (const auto& n : p.neighbours) {
           auto it = latest.find(n.id);
-          if (it == latest.end() || it->second.episode != p.episode || it->second.round != p.round) await_ids.insert(n.id);
+          if (it == latest.end() || it->second.run != p.run || it->second.episode != p.episode ||
+              it->second.round != p.round)
+            await_ids.insert(n.id);
         }
-        for (const auto& e : inbox) await_ids.erase(e.episode == p.episode && e.round == p.round ? e.agent_id : ~0u);
+        for (const auto& e : inbox)
+          await_ids.erase(e.run == p.run && e.episode == p.episode && e.round == p.round ? e.agent_id : ~0u);
+        await_run = p.run;
         await_episode = p.episode;
         await_round = p.round;
         awaiting = !await_ids.empty();
       }
       while (!stopping) {
         round_exports(p, missing);
-        if (missing == 0 || Clock::now() >= deadline) break;
+        if (missing == 0 || Clock::now() >= deadline || new_run_announced()) break;
         signal.wait_until(deadline);
         pump();
       }
@@ -334,10 +403,12 @@ struct AgentNode::Impl {
         awaiting = false;
       }
       const auto wdeadline = Clock::now() + std::chrono::seconds(30);
-      while (!stopping && core->policy().version() < p.min_policy_version && Clock::now() < wdeadline) {
+      while (!stopping && core->policy().version() < p.min_policy_version && Clock::now() < wdeadline &&
+             !new_run_announced()) {
         signal.wait_for(std::chrono::milliseconds(50));
         pump();
       }
+      if (new_run_announced()) return;  // the coordinator that asked is gone: no decision
       if (core->policy().version() < p.min_policy_version)
         log("deciding with policy version " + std::to_string(core->policy().version()) + " < " +
             std::to_string(p.min_policy_version) + " asked for");
@@ -359,7 +430,12 @@ struct AgentNode::Impl {
       pump();
       apply_episode_start();
       heartbeat(false);
+      if (episode_started && !told_waiting && seconds_since(last_perception) > 5.0) {
+        log("no perception for 5 s: waiting for the coordinator");
+        told_waiting = true;
+      }
       if (!pending || !episode_started) continue;
+      if (pending->run != current_run) continue;  // a new coordinator's: wait for its episode start
       if (pending->episode != core->episode()) {
         if (pending->episode < core->episode()) pending.reset();  // a past episode
         continue;                                                 // a future one: wait for its start
