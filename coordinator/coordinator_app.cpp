@@ -6,10 +6,14 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <set>
 #include <sstream>
 #include <thread>
 
+#include <unistd.h>
+
+#include "agent/splitmix.hpp"
 #include "coordinator/coverage.hpp"
 #include "coordinator/neighbourhood.hpp"
 #include "coordinator/swarm_link.hpp"
@@ -40,6 +44,16 @@ class CsvWriter {
  private:
   std::ofstream out_;
 };
+
+// A run id no other coordinator start draws (non-zero; see Control::run in protocol/messages.hpp).
+uint64_t new_run_id() {
+  std::random_device rd;
+  uint64_t x = (uint64_t(rd()) << 32) ^ rd();
+  x ^= static_cast<uint64_t>(std::chrono::system_clock::now().time_since_epoch().count());
+  x ^= uint64_t(::getpid()) << 17;
+  x = agent::splitmix64(x);
+  return x == 0 ? 1 : x;
+}
 }  // namespace
 
 struct CoordinatorApp::Impl {
@@ -70,6 +84,7 @@ struct CoordinatorApp::Impl {
   bool episode_started = false;
 
   CsvWriter steps_csv, episodes_csv, trace_csv;
+  const uint64_t run_id = new_run_id();  // this start of the coordinator (see Control::run)
 
   explicit Impl(Options o) : opt(std::move(o)), cfg(opt.config), model(cfg.world) {}
 
@@ -108,6 +123,9 @@ struct CoordinatorApp::Impl {
       if (opt.trace) l->listen_exports(*participant);
       link = std::move(l);
     }
+    char run_line[64];
+    std::snprintf(run_line, sizeof run_line, "run %016llx", static_cast<unsigned long long>(run_id));
+    log(run_line);
     if (!opt.out_dir.empty()) {
       std::filesystem::create_directories(opt.out_dir);
       std::string header = "episode,round,coverage,inside,mean_reward,held,policy_version";
@@ -163,6 +181,7 @@ struct CoordinatorApp::Impl {
     }
     Control c;
     c.kind = ControlKind::kAssignId;
+    c.run = run_id;
     c.value = id;
     c.text = token;
     c.num_agents = n();
@@ -188,10 +207,13 @@ struct CoordinatorApp::Impl {
     log("waiting for " + std::to_string(n()) + " agents");
     while (!stopping) {
       poll_status();
-      if (agents.size() >= n()) break;
+      // Present, and listening: round 0's perceptions must not go out before every agent matched.
+      if (agents.size() >= n() && link->ready()) break;
       if (seconds_since(t0) > cfg.coordinator.discovery_timeout_s)
         throw std::runtime_error("agents did not appear within " + std::to_string(cfg.coordinator.discovery_timeout_s) +
-                                 " s (coordinator.discovery_timeout_s): " + missing_agents());
+                                 " s (coordinator.discovery_timeout_s): " +
+                                 (agents.size() >= n() ? "all report status, but " + link->describe_unready()
+                                                       : missing_agents()));
       signal.wait_for(std::chrono::milliseconds(100));
     }
     if (!stopping) log("all " + std::to_string(n()) + " agents present after " + std::to_string(seconds_since(t0)) + " s");
@@ -275,7 +297,10 @@ struct CoordinatorApp::Impl {
     const auto t0 = Clock::now();
     while (!stopping) {
       poll_status();
-      const uint64_t acked = learner_seen && learner.text == "ack" ? uint64_t(learner.episode) * rounds + learner.round : 0;
+      // Acknowledgements of graph steps of this run only (a restarted coordinator replays numbers).
+      const uint64_t acked = learner_seen && learner.text == "ack" && learner.run == run_id
+                                 ? uint64_t(learner.episode) * rounds + learner.round
+                                 : 0;
       if (acked + cfg.coordinator.max_learner_lag >= sent) return;
       if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
         throw std::runtime_error("the learner fell behind by more than " + std::to_string(cfg.coordinator.max_learner_lag) +
@@ -289,7 +314,7 @@ struct CoordinatorApp::Impl {
     const auto t0 = Clock::now();
     while (!stopping) {
       poll_status();
-      if (learner_seen && learner.text == "ack" &&
+      if (learner_seen && learner.text == "ack" && learner.run == run_id &&
           (learner.episode > episode || (learner.episode == episode && learner.round >= round)))
         return;
       if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
@@ -309,6 +334,7 @@ struct CoordinatorApp::Impl {
   void publish_status(uint32_t episode, uint32_t round, const std::string& text) {
     Status s;
     s.role = Role::kCoordinator;
+    s.run = run_id;
     s.episode = episode;
     s.round = round;
     s.text = text;
@@ -337,6 +363,7 @@ struct CoordinatorApp::Impl {
       start.kind = ControlKind::kEpisodeStart;
       start.mode = opt.train ? RunMode::kTrain : RunMode::kEval;
       start.episode = ep;
+      start.run = run_id;
       start.num_agents = n();
       start.seed = cfg.seed;
       start.epsilon = eps;
@@ -357,6 +384,7 @@ struct CoordinatorApp::Impl {
           perceptions[i] = world::perceive(model, state, nbrs, i);
           perceptions[i].episode = ep;
           perceptions[i].round = r;
+          perceptions[i].run = run_id;
           perceptions[i].min_policy_version = deterministic ? min_version : 0;
         }
         scope_exports(perceptions);
@@ -408,6 +436,7 @@ struct CoordinatorApp::Impl {
         GraphStep gs = world::make_graph_step(model, state, res, last, nbrs, std::move(features), std::move(actions));
         gs.episode = ep;
         gs.round = r;
+        gs.run = run_id;
         gs.last = (r + 1 == rounds);
         gs.epsilon = eps;
         gs.policy_versions = versions;
@@ -466,6 +495,7 @@ struct CoordinatorApp::Impl {
     // Tell everyone the run is over (agents and the learner exit cleanly).
     Control bye;
     bye.kind = ControlKind::kShutdown;
+    bye.run = run_id;
     bye.num_agents = n();
     control->write(bye);
     control->wait_acked(2.0);

@@ -30,9 +30,25 @@ DdsSwarmLink::DdsSwarmLink(dds::Participant& p, dds::Writer<Control>& control, u
 
 void DdsSwarmLink::start_episode(const Control& c) { control_.write(c); }
 
+bool DdsSwarmLink::ready() const {
+  for (const auto& w : perception_)
+    if (w->matched() < 1) return false;
+  return decision_.matched() >= static_cast<int>(num_agents_);
+}
+
+std::string DdsSwarmLink::describe_unready() const {
+  std::string deaf;
+  uint32_t count = 0;
+  for (uint32_t i = 0; i < num_agents_; ++i)
+    if (perception_[i]->matched() < 1 && ++count <= 20) deaf += (deaf.empty() ? "" : ", ") + std::to_string(i);
+  return std::to_string(count) + " agents' perception readers not matched (" + deaf + "), " +
+         std::to_string(decision_.matched()) + " decision writers of " + std::to_string(num_agents_) + " matched";
+}
+
 std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perception>& perceptions) {
   const uint32_t round = perceptions.empty() ? 0 : perceptions[0].round;
   const uint32_t episode = perceptions.empty() ? 0 : perceptions[0].episode;
+  const uint64_t run = perceptions.empty() ? 0 : perceptions[0].run;
   for (const auto& p : perceptions) perception_.at(p.agent_id)->write(p);
   std::vector<std::optional<Decision>> out(num_agents_);
   uint32_t have = 0;
@@ -42,7 +58,7 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
     batch.clear();
     decision_.take(batch);
     for (auto& d : batch) {
-      if (d.agent_id >= num_agents_ || d.round != round || d.episode != episode) {
+      if (d.agent_id >= num_agents_ || d.round != round || d.episode != episode || d.run != run) {
         ++stale_;
         continue;
       }
@@ -55,7 +71,7 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
     batch.clear();
     decision_.take(batch);
     for (auto& d : batch)
-      if (d.agent_id < num_agents_ && d.round == round && d.episode == episode && !out[d.agent_id])
+      if (d.agent_id < num_agents_ && d.round == round && d.episode == episode && d.run == run && !out[d.agent_id])
         out[d.agent_id] = std::move(d);
   }
   return out;

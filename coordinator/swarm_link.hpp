@@ -27,6 +27,11 @@ class SwarmLink {
   // for this round, or nothing where it did not arrive before the deadline.
   virtual std::vector<std::optional<Decision>> round(const std::vector<Perception>& perceptions) = 0;
   virtual std::string describe() const = 0;
+  // True once every agent can be reached and heard (processes: each agent's perception writer
+  // has matched its reader, and the decision reader as many writers as there are agents).
+  virtual bool ready() const { return true; }
+  // What ready() still waits for, for error messages.
+  virtual std::string describe_unready() const { return ""; }
   // This round's exports, index = agent id, where known (trace output). Processes: what the
   // coordinator heard on the export topic; in-process: every agent's.
   virtual std::vector<std::optional<Export>> exports(uint32_t episode, uint32_t round) = 0;
@@ -39,7 +44,9 @@ class DdsSwarmLink : public SwarmLink {
   void start_episode(const Control& c) override;
   std::vector<std::optional<Decision>> round(const std::vector<Perception>& perceptions) override;
   std::string describe() const override { return "processes"; }
-  // Decisions that came late (a past round) or from unknown ids, ignored.
+  bool ready() const override;
+  std::string describe_unready() const override;
+  // Decisions that came late (a past round or another coordinator run) or from unknown ids, ignored.
   uint64_t stale() const { return stale_; }
   // Starts listening to exports (only for traces: it costs a delivery per agent and round).
   void listen_exports(dds::Participant& p) {
