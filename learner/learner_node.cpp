@@ -29,15 +29,18 @@ struct LearnerNode::Impl {
 
   // This episode's running sums for train_episodes.csv.
   struct EpisodeSums {
+    uint64_t run = 0;  // the coordinator run playing it
     uint32_t episode = 0;
     uint32_t steps = 0;
     double coverage = 0, reward = 0, inside = 0, loss = 0;
     uint32_t losses = 0;
     float epsilon = 0;
+    bool closed = false;  // its last round came (and its row was written)
   } ep;
   uint32_t rejected = 0;
   double last_loss = 0.0;
   uint32_t last_episode = 0, last_round = 0;
+  uint64_t last_run = 0;
   bool any_step = false;
   bool run_started = false;  // an episode start of the current run was seen
   Clock::time_point t0 = Clock::now();
@@ -63,6 +66,7 @@ struct LearnerNode::Impl {
     s.role = Role::kLearner;
     s.episode = last_episode;
     s.round = last_round;
+    s.run = last_run;
     s.policy_version = trainer->version();
     s.updates = trainer->updates();
     s.loss = static_cast<float>(last_loss);
@@ -129,11 +133,21 @@ struct LearnerNode::Impl {
       if (rejected <= 5) log(std::string("rejected graph step: ") + e.what());
       return;
     }
-    if (!any_step || s.episode != ep.episode) {
+    // A new episode, or the same number played by another coordinator run (the coordinator was
+    // killed and started again): new sums. A partial episode the dead coordinator left gets no
+    // train_episodes.csv row; its transitions stay in the replay buffer (they are real ones),
+    // and the restarted episode begins at round 0, so the assembler pairs nothing across runs.
+    if (!any_step || s.episode != ep.episode || s.run != ep.run) {
+      if (any_step && !ep.closed && s.run != ep.run)
+        log("coordinator run changed: episode " + std::to_string(ep.episode) + " ended after " +
+            std::to_string(ep.steps) + " steps without its last round (no train_episodes.csv row; its " +
+            "transitions stay in the buffer)");
       ep = EpisodeSums{};
+      ep.run = s.run;
       ep.episode = s.episode;
     }
     any_step = true;
+    last_run = s.run;
     last_episode = s.episode;
     last_round = s.round;
     ++ep.steps;
@@ -150,6 +164,7 @@ struct LearnerNode::Impl {
       if (u.updates % cfg.learner.weights_every == 0) publish_weights();
     }
     if (s.last) {
+      ep.closed = true;
       publish_weights();
       write_episode_row();
       if ((s.episode + 1) % cfg.learner.checkpoint_every == 0) save_outputs();
