@@ -9,7 +9,7 @@ add_library(firl_world STATIC
 target_link_libraries(firl_world PUBLIC firl_protocol)
 
 # --- executables (lead) ---
-add_library(firl_coordinator coordinator_app.cpp swarm_link.cpp)
+add_library(firl_coordinator coordinator_app.cpp swarm_link.cpp run_files.cpp)
 target_link_libraries(firl_coordinator PUBLIC firl_world firl_agent firl_dds firl_policy firl_config)
 
 add_executable(firl-coordinator main.cpp)

@@ -16,6 +16,7 @@
 #include "agent/splitmix.hpp"
 #include "coordinator/coverage.hpp"
 #include "coordinator/neighbourhood.hpp"
+#include "coordinator/run_files.hpp"
 #include "coordinator/swarm_link.hpp"
 #include "coordinator/world.hpp"
 #include "dds/endpoint.hpp"
@@ -27,23 +28,6 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-// Appends rows to a CSV file, writing the header when the file is new.
-class CsvWriter {
- public:
-  void open(const std::string& path, const std::string& header) {
-    const bool fresh = !std::filesystem::exists(path) || std::filesystem::file_size(path) == 0;
-    out_.open(path, std::ios::app);
-    if (!out_) throw std::runtime_error("cannot write " + path);
-    if (fresh) out_ << header << "\n";
-  }
-  bool is_open() const { return out_.is_open(); }
-  std::ofstream& row() { return out_; }
-  void flush() { out_.flush(); }
-
- private:
-  std::ofstream out_;
-};
 
 // A run id no other coordinator start draws (non-zero; see Control::run in protocol/messages.hpp).
 uint64_t new_run_id() {
@@ -85,6 +69,7 @@ struct CoordinatorApp::Impl {
 
   CsvWriter steps_csv, episodes_csv, trace_csv;
   const uint64_t run_id = new_run_id();  // this start of the coordinator (see Control::run)
+  std::set<uint32_t> finished;           // --resume: episodes the run folder already holds
 
   explicit Impl(Options o) : opt(std::move(o)), cfg(opt.config), model(cfg.world) {}
 
@@ -128,18 +113,40 @@ struct CoordinatorApp::Impl {
     log(run_line);
     if (!opt.out_dir.empty()) {
       std::filesystem::create_directories(opt.out_dir);
+      if (opt.resume) resume_run_folder();
       std::string header = "episode,round,coverage,inside,mean_reward,held,policy_version";
       for (size_t z = 0; z < (cfg.world.phenomena.size() >= 2 ? cfg.world.phenomena.size() : 0); ++z)
         header += ",zone" + std::to_string(z) + "_coverage,zone" + std::to_string(z) + "_inside";
-      steps_csv.open(opt.out_dir + "/steps.csv", header);
+      open_csv(steps_csv, opt.out_dir + "/steps.csv", header);
       std::string eh = "episode,steps,coverage_final,coverage_mean,inside_final,inside_mean,reward_mean,held,epsilon,wall_s";
       for (size_t z = 0; z < (cfg.world.phenomena.size() >= 2 ? cfg.world.phenomena.size() : 0); ++z)
         eh += ",zone" + std::to_string(z) + "_coverage_final,zone" + std::to_string(z) + "_inside_final";
-      episodes_csv.open(opt.out_dir + "/episodes.csv", eh);
+      open_csv(episodes_csv, opt.out_dir + "/episodes.csv", eh);
       if (opt.trace)
-        trace_csv.open(opt.out_dir + "/trace.csv",
-                       "episode,round,id,x,y,zeta,source,distance,theta_x,theta_y,action,held,reward");
+        open_csv(trace_csv, opt.out_dir + "/trace.csv",
+                 "episode,round,id,x,y,zeta,source,distance,theta_x,theta_y,action,held,reward");
     }
+  }
+
+  void open_csv(CsvWriter& w, const std::string& path, const std::string& header) {
+    const size_t cut = w.open(path, header);
+    if (cut > 0) log(path + ": cut off a torn last line (" + std::to_string(cut) + " bytes)");
+  }
+
+  // --resume: the episodes episodes.csv holds are done and are not played again; the rows of an
+  // unfinished one (the coordinator was killed in it) leave steps.csv and trace.csv, and it is
+  // played again from round 0.
+  void resume_run_folder() {
+    const std::string dir = opt.out_dir;
+    cut_torn_tail(dir + "/episodes.csv");
+    finished = finished_episodes(dir + "/episodes.csv");
+    size_t dropped = 0;
+    for (const char* f : {"/steps.csv", "/trace.csv"}) dropped += keep_episodes(dir + f, finished);
+    uint32_t left = 0;
+    for (uint32_t k = 0; k < cfg.episode.episodes; ++k) left += finished.count(opt.first_episode + k) ? 0 : 1;
+    log("resuming " + dir + ": " + std::to_string(cfg.episode.episodes - left) + " of " +
+        std::to_string(cfg.episode.episodes) + " episodes done, " + std::to_string(left) + " to play; " +
+        std::to_string(dropped) + " rows of unfinished episodes removed");
   }
 
   // Reads statuses: agents alive, id requests, learner progress.
@@ -356,6 +363,7 @@ struct CoordinatorApp::Impl {
 
     for (uint32_t k = 0; k < episodes && !stopping; ++k) {
       const uint32_t ep = opt.first_episode + k;
+      if (finished.count(ep)) continue;  // --resume: already in the run folder
       const auto ep_t0 = Clock::now();
       world::State state = world::reset(model, cfg.seed, ep);
       const float eps = epsilon_for(ep);
@@ -425,6 +433,7 @@ struct CoordinatorApp::Impl {
               o << ",,,";
             o << ',' << actions[i] << ',' << held[i] << ',' << (i < res.rewards.size() ? res.rewards[i] : 0.0) << '\n';
           }
+          trace_csv.commit();
         }
         held_ep += res.held;
         if (res.non_finite) {
@@ -453,7 +462,7 @@ struct CoordinatorApp::Impl {
             o << ',' << (z < last.zones.size() ? last.zones[z].coverage : 0.0) << ','
               << (z < last.zones.size() ? last.zones[z].inside : 0u);
           o << '\n';
-          steps_csv.flush();  // readable while the run goes on
+          steps_csv.commit();  // readable while the run goes on
         }
         if (deterministic) {
           wait_learner_ack(ep, r);
@@ -479,8 +488,7 @@ struct CoordinatorApp::Impl {
           o << ',' << (z < last.zones.size() ? last.zones[z].coverage : 0.0) << ','
             << (z < last.zones.size() ? last.zones[z].inside : 0u);
         o << '\n';
-        episodes_csv.flush();
-        steps_csv.flush();
+        episodes_csv.commit();
       }
       if (!opt.quiet) {
         char line[256];

@@ -22,6 +22,7 @@ struct Options {
   uint32_t first_episode = 0;       // episode index of the first episode (seeds differ per index)
   bool quiet = false;               // no per-episode progress lines
   bool trace = false;               // write trace.csv: every agent's position, field and action per round
+  bool resume = false;              // continue out_dir: play only episodes its episodes.csv lacks
 };
 
 class CoordinatorApp {

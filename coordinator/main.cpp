@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"train", "eval"}));
   cli.add_flag("--inproc", inproc, "host the agents' code in this process instead of firl-agent processes");
   cli.add_flag("--no-learner", no_learner, "train mode without waiting for a learner");
-  cli.add_option("--out", out, "run folder for steps.csv and episodes.csv");
+  auto* out_opt = cli.add_option("--out", out, "run folder for steps.csv and episodes.csv");
   cli.add_option("--policy", policy_file, "eval: safetensors policy given to the agents")->check(CLI::ExistingFile);
   cli.add_option("--agent-policy", agent_policy, "override agent.policy (learned|field-following|random)")
       ->check(CLI::IsMember({"learned", "field-following", "random"}));
@@ -33,8 +33,12 @@ int main(int argc, char** argv) {
   cli.add_option("--seed", seed, "override the config's seed")->check(CLI::NonNegativeNumber);
   cli.add_option("--domain", domain, "DDS domain id (FIRL_DOMAIN overrides)")->check(CLI::Range(0, 232));
   cli.add_flag("--quiet", quiet, "no per-episode lines");
-  bool trace = false;
+  bool trace = false, resume = false;
   cli.add_flag("--trace", trace, "write OUT/trace.csv: every agent's position, field, action and reward per round");
+  cli.add_flag("--resume", resume,
+               "continue the run in --out (after a crash): play only the episodes its episodes.csv does not hold; "
+               "rows of an unfinished episode leave steps.csv and trace.csv")
+      ->needs(out_opt);
   CLI11_PARSE(cli, argc, argv);
 
   firl::coordinator::CoordinatorApp* app_ptr = nullptr;
@@ -63,6 +67,7 @@ int main(int argc, char** argv) {
     opt.first_episode = static_cast<uint32_t>(first_episode);
     opt.quiet = quiet;
     opt.trace = trace;
+    opt.resume = resume;
     if (!opt.train && opt.config.agent.policy == firl::config::PolicyKind::kLearned && policy_file.empty())
       throw std::runtime_error("--mode eval with agent.policy learned needs --policy FILE "
                                "(or --agent-policy field-following)");
