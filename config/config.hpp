@@ -130,7 +130,7 @@ struct LaunchConfig {
   bool agent_processes = true;  // agents: processes (one firl-agent each) or inproc (inside the coordinator)
   std::string out = "runs/launch";  // run folder: logs, metrics, checkpoints
   std::string policy;           // eval: safetensors policy for the agents
-  uint32_t max_restarts = 5;    // per agent: restarts after a crash before the launch fails
+  uint32_t max_restarts = 5;    // per agent (and learner, coordinator): restarts after a crash before the launch fails
 };
 
 // The whole configuration of a run.

@@ -62,13 +62,17 @@ Child::~Child() {
   if (pid_ > 0) stop(std::chrono::seconds(3));
 }
 
-Child::Child(Child&& o) noexcept : pid_(o.pid_), status_(o.status_), name_(std::move(o.name_)) { o.pid_ = -1; }
+Child::Child(Child&& o) noexcept
+    : pid_(o.pid_), status_(o.status_), term_signal_(o.term_signal_), name_(std::move(o.name_)) {
+  o.pid_ = -1;
+}
 
 Child& Child::operator=(Child&& o) noexcept {
   if (this != &o) {
     if (pid_ > 0) stop(std::chrono::seconds(3));
     pid_ = o.pid_;
     status_ = o.status_;
+    term_signal_ = o.term_signal_;
     name_ = std::move(o.name_);
     o.pid_ = -1;
   }
@@ -80,7 +84,10 @@ bool Child::running() {
   int st = 0;
   pid_t r = ::waitpid(pid_, &st, WNOHANG);
   if (r == 0) return true;
-  if (r == pid_) status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  if (r == pid_) {
+    status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    term_signal_ = WIFSIGNALED(st) ? WTERMSIG(st) : 0;
+  }
   pid_ = -1;
   return false;
 }

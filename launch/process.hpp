@@ -31,6 +31,8 @@ class Child {
   bool running();
   // Exit status: the exit code, or 128 + signal; -1 while running or never started.
   int status() const { return status_; }
+  // The signal that ended the process (e.g. SIGKILL), or 0 when it exited by itself or still runs.
+  int term_signal() const { return term_signal_; }
   // Waits up to `timeout` for the process to end. Returns true if it ended.
   bool wait(std::chrono::duration<double> timeout);
   // Sends a signal if running.
@@ -41,6 +43,7 @@ class Child {
  private:
   pid_t pid_ = -1;
   int status_ = -1;
+  int term_signal_ = 0;
   std::string name_;
 };
 

@@ -85,6 +85,9 @@ int Supervisor::run(const std::function<void()>& tick) {
   }
   ca.insert(ca.end(), plan_.coordinator_args.begin(), plan_.coordinator_args.end());
   Child coordinator(ca, plan_.env, log_dir_ + "/coordinator.log", "coordinator");
+  uint32_t coordinator_restarts = 0;
+  std::vector<std::string> resume_ca = ca;
+  resume_ca.push_back("--resume");
 
   int rc = 0;
   bool failed = false;
@@ -99,6 +102,16 @@ int Supervisor::run(const std::function<void()>& tick) {
       say("stopping every process");
       rc = 130;
       break;
+    }
+    if (!coordinator.running() && coordinator.term_signal() != 0 && coordinator_restarts < plan_.max_restarts) {
+      // Killed (not an error it reported): agents and learner wait for it; it continues the
+      // run folder, replaying the episode it died in.
+      say("the coordinator was killed (signal " + std::to_string(coordinator.term_signal()) +
+          "); restarting it with --resume (agents and learner keep running)");
+      coordinator = Child(resume_ca, plan_.env, log_dir_ + "/coordinator.log", "coordinator");
+      ++coordinator_restarts;
+      ++restarts_;
+      continue;
     }
     if (!coordinator.running()) {
       rc = coordinator.status();

@@ -1,7 +1,8 @@
 // Starts and supervises one swarm on this machine: the learner (when training), N firl-agent
 // processes (unless the agents run in-process) and the coordinator, each with its log file in
 // the run folder. An agent that crashes is restarted with back-off and rejoins; a crashed learner
-// restarts from its checkpoint. stop() (Ctrl-C, SIGTERM) stops every child; run() returns
+// restarts from its checkpoint; a coordinator killed by a signal restarts with --resume (it
+// replays the episode it died in, the others wait for it meanwhile). stop() (Ctrl-C, SIGTERM) stops every child; run() returns
 // non-zero if something failed. Children are tracked and stopped by pid, never by name.
 #pragma once
 
@@ -20,7 +21,7 @@ struct SwarmPlan {
   bool train = true;                      // start a learner, coordinator in train mode
   bool agent_processes = true;            // false: the coordinator hosts the agents (--inproc)
   uint32_t num_agents = 25;
-  uint32_t max_restarts = 5;              // per agent
+  uint32_t max_restarts = 5;              // per agent, and for the learner and the coordinator
   std::string policy;                     // eval: policy file for the coordinator to hand out
   std::string agent_policy;               // eval: override agent.policy (e.g. field-following)
   std::vector<std::string> coordinator_args;  // extra arguments (--episodes, --first-episode ...)
@@ -36,7 +37,7 @@ class Supervisor {
   // Returns 0 when the coordinator finished its episodes and nothing failed beyond repair.
   int run(const std::function<void()>& tick = nullptr);
   void stop() { stop_ = true; }
-  // Restarts performed so far (agents and learner).
+  // Restarts performed so far (agents, learner and coordinator).
   uint32_t restarts() const { return restarts_; }
   const std::string& log_dir() const { return log_dir_; }
 
