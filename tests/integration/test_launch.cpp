@@ -1,6 +1,7 @@
 // `firl launch` and the firl command from outside: a small swarm of real processes, an agent
-// SIGKILLed mid-episode is restarted and the episode completes; SIGINT stops every child; bad
-// command lines get a usage error naming the argument.
+// SIGKILLed mid-episode is restarted and the episode completes; a SIGKILLed coordinator is
+// restarted with --resume and the run folder ends whole (domain 134); SIGINT stops every child;
+// bad command lines get a usage error naming the argument.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -81,6 +82,41 @@ TEST(Launch, KilledAgentIsRestartedAndTheEpisodeCompletes) {
     if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0]))) ++rows;
   EXPECT_EQ(rows, 150u);
   EXPECT_GE(count_lines_with(slurp(dir + "/run/logs/agent_4.log"), "joined domain"), 2u);
+}
+
+TEST(Launch, KilledCoordinatorIsRestartedAndResumes) {
+  const std::string dir = run_dir("launch_coordinator_restart");
+  const std::string cfg = write_config(
+      dir, "world: {lattice_rows: 3, lattice_cols: 3}\nepisode: {rounds: 150, episodes: 2}\n"
+           "agent: {policy: field-following}\ncoordinator: {discovery_timeout_s: 30, decision_deadline_ms: 300}\n"
+           "launch: {mode: eval, out: " + dir + "/run}\n");
+  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "134"}}, dir + "/firl.log");
+  ASSERT_TRUE(eventually([&] { return count_lines_with(slurp(dir + "/run/steps.csv"), ",") > 20; },
+                         std::chrono::seconds(60)))
+      << slurp(dir + "/firl.log");
+  pid_t victim = -1;
+  for (pid_t p : children_of(firl.pid()))
+    if (cmdline(p).find("firl-coordinator") != std::string::npos) victim = p;
+  ASSERT_GT(victim, 0);
+  ASSERT_EQ(::kill(victim, SIGKILL), 0);
+  ASSERT_TRUE(firl.wait(std::chrono::seconds(120))) << slurp(dir + "/firl.log");
+  EXPECT_EQ(firl.status(), 0) << slurp(dir + "/firl.log");
+  EXPECT_NE(slurp(dir + "/firl.log").find("the coordinator was killed (signal 9); restarting it with --resume"),
+            std::string::npos)
+      << slurp(dir + "/firl.log");
+  EXPECT_NE(slurp(dir + "/run/logs/coordinator.log").find("resuming"), std::string::npos);
+  // The run folder as if nothing had happened: rounds 0..149 of episodes 0 and 1, once each.
+  const Rows steps = read_csv(dir + "/run/steps.csv");
+  ASSERT_EQ(steps.size(), 301u) << slurp(dir + "/run/steps.csv");
+  for (size_t i = 1; i < steps.size(); ++i) {
+    ASSERT_EQ(steps[i].size(), steps[0].size()) << "row " << i;
+    EXPECT_EQ(steps[i][0], i <= 150 ? "0" : "1") << "row " << i;
+    EXPECT_EQ(steps[i][1], std::to_string((i - 1) % 150)) << "row " << i;
+  }
+  const Rows eps = read_csv(dir + "/run/episodes.csv");
+  ASSERT_EQ(eps.size(), 3u) << slurp(dir + "/run/episodes.csv");
+  EXPECT_EQ(eps[1][0], "0");
+  EXPECT_EQ(eps[2][0], "1");
 }
 
 TEST(Launch, SigintStopsEveryChild) {
