@@ -98,6 +98,25 @@ enum class Profile { kLocal, kLocalUdp, kNetwork, kDiscoveryServer };
 // deliveries per round grow with N x neighbours; all: every agent's (N^2 deliveries per round).
 enum class ExportScope { kRadio, kAll };
 
+// DDS-Security with Fast DDS's builtin plugins: every participant authenticates with a certificate
+// of the identity CA (PKI-DH), the signed governance and permissions say what it may publish and
+// read (Access-Permissions), and protected traffic is encrypted (AES-GCM-GMAC). `dir` is a folder
+// made by scripts/make_security.sh; an empty path below means that folder's file of that name.
+// Paths relative to the working directory.
+struct SecurityConfig {
+  bool enabled = false;         // off: plain DDS
+  std::string dir;              // identity_ca.pem, permissions_ca.pem, governance.p7s, permissions.p7s, identities/
+  std::string identity;         // this process's identity (identities/<identity>/); empty: $FIRL_IDENTITY, else by role
+                                // (coordinator, learner, agent-<id>, agent for --id auto, recorder, viewer)
+  std::string identity_ca;      // default <dir>/identity_ca.pem
+  std::string permissions_ca;   // default <dir>/permissions_ca.pem
+  std::string governance;       // default <dir>/governance.p7s (S/MIME signed by the permissions CA)
+  std::string permissions;      // default <dir>/identities/<identity>/permissions.p7s, else <dir>/permissions.p7s
+                                // (S/MIME signed by the permissions CA)
+  std::string certificate;      // default <dir>/identities/<identity>/cert.pem (only for a config one process reads)
+  std::string private_key;      // default <dir>/identities/<identity>/key.pem (idem)
+};
+
 struct DdsConfig {
   Profile profile = Profile::kLocal;   // local: shared memory + UDP on 127.0.0.1 only;
                                        // local-udp: UDP on 127.0.0.1 only (no shared memory)
@@ -110,6 +129,7 @@ struct DdsConfig {
   ExportScope export_scope = ExportScope::kRadio;
   double export_margin = 100.0;        // metres beyond comm_range an agent already listens to: two
                                        // agents at 10 m/s close 100 m in 5 rounds, time to re-match
+  SecurityConfig security;             // DDS-Security (authentication, access control, encryption)
 };
 
 struct CoordinatorConfig {
