@@ -214,7 +214,7 @@ fi
 got=""
 for k in $(seq 0 $((N - 1))); do
   log="$WORK/logs/agent$k.log"
-  grep -q "joined domain $DOMAIN (network" "$log" || { echo "FAIL: agent$k did not join with the network profile"; ok=0; }
+  grep -q "joined domain $DOMAIN (profile network" "$log" || { echo "FAIL: agent$k did not join with the network profile"; ok=0; }
   first=$(grep -o 'policy version [0-9]* from the weights topic' "$log" | head -n 1 | awk '{print $3}')
   last=$(grep -o 'policy version [0-9]* from the weights topic' "$log" | tail -n 1 | awk '{print $3}')
   got+=" agent$k:${first:-none}..${last:-none}"

@@ -84,7 +84,7 @@ held=$(awk -F, 'NR > 1 {s += $6} END {print s + 0}' "$WORK/run/steps.csv" 2>/dev
 present=$(grep -c "all 9 agents present" "$WORK/coordinator.log")
 echo "mode=$MODE coordinator_exit=$rc rounds=$rows held=$held agents_present=$present"
 # Nothing may have used shared memory: every participant ran the UDP-only profile.
-others=$(grep -h "joined domain" "$WORK"/agent_*.log | grep -vc "($PROFILE" || true)
+others=$(grep -h "joined domain" "$WORK"/agent_*.log | grep -vc "(profile $PROFILE" || true)
 [[ "$others" == 0 ]] || { echo "FAIL: $others agents ran another profile"; rc=1; }
 [[ $rc -eq 0 && $rows -eq 20 && $present -eq 1 && $held -eq 0 ]] || { echo "FAIL"; tail -n 5 "$WORK"/agent_0.log "$WORK/learner.log"; exit 1; }
 echo PASS
