@@ -131,6 +131,9 @@ class Section {
   void finish() const {
     if (!node_ || !node_.IsMap()) return;
     for (const auto& kv : node_) {
+      // A complex key ("? [a, b]", a mapping as a key) can name no setting.
+      if (!kv.first.IsScalar() && !kv.first.IsNull())
+        fail(kv.first, name_, "expected plain names as keys, not a list or a mapping", show(kv.first));
       const std::string k = kv.first.as<std::string>();
       if (!seen_.count(k)) {
         std::string list;
@@ -263,7 +266,7 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
 
   Section dds(top.raw("dds"), file, "dds");
   dds.choice<Profile>("profile", cfg.dds.profile,
-                      {{"local", Profile::kLocal}, {"network", Profile::kNetwork},
+                      {{"local", Profile::kLocal}, {"local-udp", Profile::kLocalUdp}, {"network", Profile::kNetwork},
                        {"discovery-server", Profile::kDiscoveryServer}});
   dds.integer("domain", cfg.dds.domain, 0, 232);
   dds.strings("interfaces", cfg.dds.interfaces);
@@ -382,6 +385,7 @@ std::string to_string(FeatureSet f) { return f == FeatureSet::kFirl ? "firl" : "
 std::string to_string(Profile p) {
   switch (p) {
     case Profile::kLocal: return "local";
+    case Profile::kLocalUdp: return "local-udp";
     case Profile::kNetwork: return "network";
     case Profile::kDiscoveryServer: return "discovery-server";
   }

@@ -6,12 +6,17 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <set>
 #include <sstream>
 #include <thread>
 
+#include <unistd.h>
+
+#include "agent/splitmix.hpp"
 #include "coordinator/coverage.hpp"
 #include "coordinator/neighbourhood.hpp"
+#include "coordinator/run_files.hpp"
 #include "coordinator/swarm_link.hpp"
 #include "coordinator/world.hpp"
 #include "dds/endpoint.hpp"
@@ -24,22 +29,15 @@ using Clock = std::chrono::steady_clock;
 namespace {
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-// Appends rows to a CSV file, writing the header when the file is new.
-class CsvWriter {
- public:
-  void open(const std::string& path, const std::string& header) {
-    const bool fresh = !std::filesystem::exists(path) || std::filesystem::file_size(path) == 0;
-    out_.open(path, std::ios::app);
-    if (!out_) throw std::runtime_error("cannot write " + path);
-    if (fresh) out_ << header << "\n";
-  }
-  bool is_open() const { return out_.is_open(); }
-  std::ofstream& row() { return out_; }
-  void flush() { out_.flush(); }
-
- private:
-  std::ofstream out_;
-};
+// A run id no other coordinator start draws (non-zero; see Control::run in protocol/messages.hpp).
+uint64_t new_run_id() {
+  std::random_device rd;
+  uint64_t x = (uint64_t(rd()) << 32) ^ rd();
+  x ^= static_cast<uint64_t>(std::chrono::system_clock::now().time_since_epoch().count());
+  x ^= uint64_t(::getpid()) << 17;
+  x = agent::splitmix64(x);
+  return x == 0 ? 1 : x;
+}
 }  // namespace
 
 struct CoordinatorApp::Impl {
@@ -70,6 +68,8 @@ struct CoordinatorApp::Impl {
   bool episode_started = false;
 
   CsvWriter steps_csv, episodes_csv, trace_csv;
+  const uint64_t run_id = new_run_id();  // this start of the coordinator (see Control::run)
+  std::set<uint32_t> finished;           // --resume: episodes the run folder already holds
 
   explicit Impl(Options o) : opt(std::move(o)), cfg(opt.config), model(cfg.world) {}
 
@@ -109,20 +109,45 @@ struct CoordinatorApp::Impl {
       if (opt.trace) l->listen_exports(*participant);
       link = std::move(l);
     }
+    char run_line[64];
+    std::snprintf(run_line, sizeof run_line, "run %016llx", static_cast<unsigned long long>(run_id));
+    log(run_line);
     if (!opt.out_dir.empty()) {
       std::filesystem::create_directories(opt.out_dir);
+      if (opt.resume) resume_run_folder();
       std::string header = "episode,round,coverage,inside,mean_reward,held,policy_version";
       for (size_t z = 0; z < (cfg.world.phenomena.size() >= 2 ? cfg.world.phenomena.size() : 0); ++z)
         header += ",zone" + std::to_string(z) + "_coverage,zone" + std::to_string(z) + "_inside";
-      steps_csv.open(opt.out_dir + "/steps.csv", header);
+      open_csv(steps_csv, opt.out_dir + "/steps.csv", header);
       std::string eh = "episode,steps,coverage_final,coverage_mean,inside_final,inside_mean,reward_mean,held,epsilon,wall_s";
       for (size_t z = 0; z < (cfg.world.phenomena.size() >= 2 ? cfg.world.phenomena.size() : 0); ++z)
         eh += ",zone" + std::to_string(z) + "_coverage_final,zone" + std::to_string(z) + "_inside_final";
-      episodes_csv.open(opt.out_dir + "/episodes.csv", eh);
+      open_csv(episodes_csv, opt.out_dir + "/episodes.csv", eh);
       if (opt.trace)
-        trace_csv.open(opt.out_dir + "/trace.csv",
-                       "episode,round,id,x,y,zeta,source,distance,theta_x,theta_y,action,held,reward");
+        open_csv(trace_csv, opt.out_dir + "/trace.csv",
+                 "episode,round,id,x,y,zeta,source,distance,theta_x,theta_y,action,held,reward");
     }
+  }
+
+  void open_csv(CsvWriter& w, const std::string& path, const std::string& header) {
+    const size_t cut = w.open(path, header);
+    if (cut > 0) log(path + ": cut off a torn last line (" + std::to_string(cut) + " bytes)");
+  }
+
+  // --resume: the episodes episodes.csv holds are done and are not played again; the rows of an
+  // unfinished one (the coordinator was killed in it) leave steps.csv and trace.csv, and it is
+  // played again from round 0.
+  void resume_run_folder() {
+    const std::string dir = opt.out_dir;
+    cut_torn_tail(dir + "/episodes.csv");
+    finished = finished_episodes(dir + "/episodes.csv");
+    size_t dropped = 0;
+    for (const char* f : {"/steps.csv", "/trace.csv"}) dropped += keep_episodes(dir + f, finished);
+    uint32_t left = 0;
+    for (uint32_t k = 0; k < cfg.episode.episodes; ++k) left += finished.count(opt.first_episode + k) ? 0 : 1;
+    log("resuming " + dir + ": " + std::to_string(cfg.episode.episodes - left) + " of " +
+        std::to_string(cfg.episode.episodes) + " episodes done, " + std::to_string(left) + " to play; " +
+        std::to_string(dropped) + " rows of unfinished episodes removed");
   }
 
   // Reads statuses: agents alive, id requests, learner progress.
@@ -164,6 +189,7 @@ struct CoordinatorApp::Impl {
     }
     Control c;
     c.kind = ControlKind::kAssignId;
+    c.run = run_id;
     c.value = id;
     c.text = token;
     c.num_agents = n();
@@ -189,10 +215,13 @@ struct CoordinatorApp::Impl {
     log("waiting for " + std::to_string(n()) + " agents");
     while (!stopping) {
       poll_status();
-      if (agents.size() >= n()) break;
+      // Present, and listening: round 0's perceptions must not go out before every agent matched.
+      if (agents.size() >= n() && link->ready()) break;
       if (seconds_since(t0) > cfg.coordinator.discovery_timeout_s)
         throw std::runtime_error("agents did not appear within " + std::to_string(cfg.coordinator.discovery_timeout_s) +
-                                 " s (coordinator.discovery_timeout_s): " + missing_agents() +
+                                 " s (coordinator.discovery_timeout_s): " +
+                                 (agents.size() >= n() ? "all report status, but " + link->describe_unready()
+                                                       : missing_agents()) +
                                  (cfg.dds.security.enabled
                                       ? " (with DDS-Security, Fast DDS 2.9 sometimes leaves a pair of participants "
                                         "unmatched; see docs/deploy.md, 'Known limits')"
@@ -289,7 +318,10 @@ struct CoordinatorApp::Impl {
     const auto t0 = Clock::now();
     while (!stopping) {
       poll_status();
-      const uint64_t acked = learner_seen && learner.text == "ack" ? uint64_t(learner.episode) * rounds + learner.round : 0;
+      // Acknowledgements of graph steps of this run only (a restarted coordinator replays numbers).
+      const uint64_t acked = learner_seen && learner.text == "ack" && learner.run == run_id
+                                 ? uint64_t(learner.episode) * rounds + learner.round
+                                 : 0;
       if (acked + cfg.coordinator.max_learner_lag >= sent) return;
       if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
         throw std::runtime_error("the learner fell behind by more than " + std::to_string(cfg.coordinator.max_learner_lag) +
@@ -303,7 +335,7 @@ struct CoordinatorApp::Impl {
     const auto t0 = Clock::now();
     while (!stopping) {
       poll_status();
-      if (learner_seen && learner.text == "ack" &&
+      if (learner_seen && learner.text == "ack" && learner.run == run_id &&
           (learner.episode > episode || (learner.episode == episode && learner.round >= round)))
         return;
       if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
@@ -323,6 +355,7 @@ struct CoordinatorApp::Impl {
   void publish_status(uint32_t episode, uint32_t round, const std::string& text) {
     Status s;
     s.role = Role::kCoordinator;
+    s.run = run_id;
     s.episode = episode;
     s.round = round;
     s.text = text;
@@ -344,6 +377,7 @@ struct CoordinatorApp::Impl {
 
     for (uint32_t k = 0; k < episodes && !stopping; ++k) {
       const uint32_t ep = opt.first_episode + k;
+      if (finished.count(ep)) continue;  // --resume: already in the run folder
       const auto ep_t0 = Clock::now();
       world::State state = world::reset(model, cfg.seed, ep);
       const float eps = epsilon_for(ep);
@@ -351,6 +385,7 @@ struct CoordinatorApp::Impl {
       start.kind = ControlKind::kEpisodeStart;
       start.mode = opt.train ? RunMode::kTrain : RunMode::kEval;
       start.episode = ep;
+      start.run = run_id;
       start.num_agents = n();
       start.seed = cfg.seed;
       start.epsilon = eps;
@@ -371,6 +406,7 @@ struct CoordinatorApp::Impl {
           perceptions[i] = world::perceive(model, state, nbrs, i);
           perceptions[i].episode = ep;
           perceptions[i].round = r;
+          perceptions[i].run = run_id;
           perceptions[i].min_policy_version = deterministic ? min_version : 0;
         }
         scope_exports(perceptions);
@@ -411,6 +447,7 @@ struct CoordinatorApp::Impl {
               o << ",,,";
             o << ',' << actions[i] << ',' << held[i] << ',' << (i < res.rewards.size() ? res.rewards[i] : 0.0) << '\n';
           }
+          trace_csv.commit();
         }
         held_ep += res.held;
         if (res.non_finite) {
@@ -422,6 +459,7 @@ struct CoordinatorApp::Impl {
         GraphStep gs = world::make_graph_step(model, state, res, last, nbrs, std::move(features), std::move(actions));
         gs.episode = ep;
         gs.round = r;
+        gs.run = run_id;
         gs.last = (r + 1 == rounds);
         gs.epsilon = eps;
         gs.policy_versions = versions;
@@ -438,7 +476,7 @@ struct CoordinatorApp::Impl {
             o << ',' << (z < last.zones.size() ? last.zones[z].coverage : 0.0) << ','
               << (z < last.zones.size() ? last.zones[z].inside : 0u);
           o << '\n';
-          steps_csv.flush();  // readable while the run goes on
+          steps_csv.commit();  // readable while the run goes on
         }
         if (deterministic) {
           wait_learner_ack(ep, r);
@@ -464,8 +502,7 @@ struct CoordinatorApp::Impl {
           o << ',' << (z < last.zones.size() ? last.zones[z].coverage : 0.0) << ','
             << (z < last.zones.size() ? last.zones[z].inside : 0u);
         o << '\n';
-        episodes_csv.flush();
-        steps_csv.flush();
+        episodes_csv.commit();
       }
       if (!opt.quiet) {
         char line[256];
@@ -480,6 +517,7 @@ struct CoordinatorApp::Impl {
     // Tell everyone the run is over (agents and the learner exit cleanly).
     Control bye;
     bye.kind = ControlKind::kShutdown;
+    bye.run = run_id;
     bye.num_agents = n();
     control->write(bye);
     control->wait_acked(2.0);

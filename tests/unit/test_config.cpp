@@ -71,6 +71,20 @@ TEST(Config, BadValuesAreRejectedWithWhatIsAllowed) {
   EXPECT_NE(error_of("agent:\n  policy: smart\n").find("expected one of learned|field-following|random"),
             std::string::npos);
   EXPECT_NE(error_of("dds:\n  domain: 999\n").find("key 'domain'"), std::string::npos);
+  EXPECT_NE(error_of("dds:\n  export_scope: cell\n").find("key 'export_scope': expected one of radio|all, got 'cell'"),
+            std::string::npos);
+  EXPECT_NE(error_of("dds:\n  export_margin: -1\n").find("key 'export_margin'"), std::string::npos);
+}
+
+TEST(Config, ComplexKeyIsAConfigError) {
+  // A list or a mapping as a key (found by fuzz/fuzz_config) used to escape as a yaml-cpp
+  // conversion exception without file or line.
+  std::string e = error_of("world:\n  ? [a, b]\n  : 1\n");
+  EXPECT_NE(e.find("t.yaml:2: key 'world': expected plain names as keys, not a list or a mapping, got '[a, b]'"),
+            std::string::npos)
+      << e;
+  e = error_of("{x: 1}: 2\n");
+  EXPECT_NE(e.find("t.yaml:1: key 'top level': expected plain names as keys"), std::string::npos) << e;
 }
 
 TEST(Config, SyntaxErrorNamesLine) {
@@ -110,6 +124,8 @@ TEST(Config, YamlRoundTripKeepsEveryValue) {
   EXPECT_FALSE(d.learner.deterministic);
   ASSERT_EQ(d.world.phenomena[0].center_uniform.size(), 2u);
   ASSERT_EQ(d.dds.interfaces.size(), 1u);
+  EXPECT_EQ(d.dds.export_scope, ExportScope::kRadio);
+  EXPECT_EQ(load_string(to_yaml(load_string("dds: {export_scope: all, export_margin: 40}\n"))).dds.export_margin, 40.0);
 }
 
 TEST(Config, SecuritySectionIsReadAndValidated) {
