@@ -9,7 +9,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <set>
 #include <csignal>
 #include <unistd.h>
@@ -20,29 +19,12 @@
 #include "dds/endpoint.hpp"
 #include "launch/process.hpp"
 #include "policy/policy_weights.hpp"
+#include "tests/integration/policy_fixture.hpp"  // random_weights
 
 using namespace firl;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-policy::Weights random_weights(uint32_t version, uint32_t seed) {
-  policy::Weights w;
-  w.version = version;
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
-  for (const auto& [name, shape] : policy::expected_tensors(w.spec)) {
-    Tensor t;
-    t.name = name;
-    t.shape = shape;
-    size_t n = 1;
-    for (uint32_t d : shape) n *= d;
-    t.data.resize(n);
-    for (float& x : t.data) x = u(rng);
-    w.tensors.push_back(std::move(t));
-  }
-  return w;
-}
 
 int usage(const char* what) {
   std::fprintf(stderr, "bench_weights: %s\nusage: bench_weights [--agents N] [--pushes K] [--config FILE]\n", what);
@@ -117,7 +99,7 @@ int main(int argc, char** argv) {
   size_t floats = 0;
   for (uint32_t k = 0; k < pushes; ++k) {
     const uint32_t version = 100 + k;
-    const WeightsMsg msg = policy::to_message(random_weights(version, k));
+    const WeightsMsg msg = policy::to_message(firl::testing::random_weights(version, k, 0.3f));
     floats = 0;
     for (const auto& t : msg.tensors) floats += t.data.size();
     std::set<uint32_t> have;
