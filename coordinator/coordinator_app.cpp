@@ -93,7 +93,10 @@ struct CoordinatorApp::Impl {
   }
 
   void setup() {
-    participant = std::make_unique<dds::Participant>(cfg.dds, "firl-coordinator");
+    // No shared memory: a SIGKILLed coordinator must not leave the agents, learner and tools with
+    // its shared-memory ports, through which they could no longer reach the one started after it
+    // (measured: 13 of 15 restarts heard no agent with it, 0 of 15 without).
+    participant = std::make_unique<dds::Participant>(cfg.dds, "firl-coordinator", /*shared_memory=*/false);
     control = std::make_unique<dds::Writer<Control>>(*participant);
     graph = std::make_unique<dds::Writer<GraphStep>>(*participant);
     status_out = std::make_unique<dds::Writer<Status>>(*participant);

@@ -63,7 +63,11 @@ class Signal {
 class Participant {
  public:
   // Joins the domain with the configured profile. `name` shows in discovery tools.
-  Participant(const config::DdsConfig& cfg, const std::string& name);
+  // `shared_memory` false: with the local profile, UDP on 127.0.0.1 only (profile local-udp), for
+  // a process that may be killed while others run on (the coordinator): Fast DDS 2.9 keeps a
+  // killed process's shared-memory ports in the others' transports, and traffic to the process
+  // that replaces it can then be lost for good. Throws DdsError.
+  Participant(const config::DdsConfig& cfg, const std::string& name, bool shared_memory = true);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;

@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- firl's Fast DDS 2.x profiles. Participants: `local` (default: shared memory + UDP on 127.0.0.1
-     only), `local-udp` (UDP on 127.0.0.1 only; tests that must cross the UDP stack), `network` (UDP on
+     only), `local-udp` (UDP on 127.0.0.1 only: the coordinator with `local`, see
+     dds/participant.hpp; tests that must cross the UDP stack), `network` (UDP on
      the interfaces named in the config, multicast discovery), `discovery-server` (client of a Fast DDS
      Discovery Server whose address comes from the config). No profile uses Fast DDS's unrestricted
      builtin transports: firl never sends on an interface it was not told to use.
