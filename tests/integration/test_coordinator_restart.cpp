@@ -265,5 +265,5 @@ TEST_P(CoordinatorRestartTraining, ResumeReplaysTheUnfinishedEpisode) {
 
 INSTANTIATE_TEST_SUITE_P(Modes, CoordinatorRestartTraining,
                          ::testing::Values(TrainingCase{"deterministic", "132", true, 40},
-                                           TrainingCase{"free_running", "133", false, 400}),
+                                           TrainingCase{"free_running", "133", false, 200}),
                          [](const ::testing::TestParamInfo<TrainingCase>& i) { return std::string(i.param.name); });
