@@ -6,6 +6,10 @@
 // agent.export_deadline_ms, wait (deterministic training) for the policy version the perception
 // asks for, decide, publish the decision. Asynchronous mode (deployment): every
 // agent.async_period_s, run a round on the newest perception and the latest exports at hand.
+//
+// The coordinator may die and another start at any time: the agent keeps blocking on its DDS
+// waits meanwhile (no busy loop), and the new coordinator's first episode start (a new run,
+// Control::run) makes it start that episode afresh, whatever its number.
 #pragma once
 
 #include <atomic>
