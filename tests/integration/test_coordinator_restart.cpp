@@ -181,6 +181,8 @@ struct TrainingCase {
   uint32_t rounds;  // free-running runs fast: longer episodes, so the kill lands inside one
 };
 
+void PrintTo(const TrainingCase& c, std::ostream* os) { *os << c.name; }  // readable test names
+
 class CoordinatorRestartTraining : public ::testing::TestWithParam<TrainingCase> {};
 
 TEST_P(CoordinatorRestartTraining, ResumeReplaysTheUnfinishedEpisode) {
