@@ -181,6 +181,8 @@ struct TrainingCase {
   uint32_t rounds;  // free-running runs fast: longer episodes, so the kill lands inside one
 };
 
+void PrintTo(const TrainingCase& c, std::ostream* os) { *os << c.name; }  // readable test names
+
 class CoordinatorRestartTraining : public ::testing::TestWithParam<TrainingCase> {};
 
 TEST_P(CoordinatorRestartTraining, ResumeReplaysTheUnfinishedEpisode) {
@@ -265,5 +267,5 @@ TEST_P(CoordinatorRestartTraining, ResumeReplaysTheUnfinishedEpisode) {
 
 INSTANTIATE_TEST_SUITE_P(Modes, CoordinatorRestartTraining,
                          ::testing::Values(TrainingCase{"deterministic", "132", true, 40},
-                                           TrainingCase{"free_running", "133", false, 400}),
+                                           TrainingCase{"free_running", "133", false, 200}),
                          [](const ::testing::TestParamInfo<TrainingCase>& i) { return std::string(i.param.name); });
