@@ -14,7 +14,8 @@ namespace firl::config {
 struct PhenomenonConfig {
   double center_x = 750.0;       // metres, used when center_uniform is empty
   double center_y = 750.0;
-  std::vector<double> center_uniform;  // [lo, hi]: centre drawn uniform in [lo, hi]^2 per episode
+  std::vector<double> center_uniform;  // [lo, hi]: centre drawn uniform in [lo, hi]^2 per episode;
+                                       // [x_lo, x_hi, y_lo, y_hi]: in [x_lo, x_hi] x [y_lo, y_hi]
   double amplitude = 1.0;        // peak value A
   double sigma = 100.0;          // metres
   double speed = 0.0;            // m/s; > 0 moves in a straight line
@@ -187,6 +188,14 @@ Config load_string(const std::string& yaml, const std::string& name = "<string>"
 void overlay_file(Config& cfg, const std::string& path);
 // Writes the full config (every field) as YAML that load_string reads back to the same values.
 std::string to_yaml(const Config& cfg);
+
+// The same case study with `agents` agents on a proportionally larger area: the lattice keeps its
+// spacing and becomes rows x cols = agents (rows the largest divisor <= sqrt(agents); the aspect
+// cols/rows at most 4), and every phenomenon's centre, or the range it is drawn from, is stretched
+// from the base lattice's area to the new one (x by cols / base cols, y by rows / base rows, about
+// the area's lower-left corner). Sizes (sigma, ranges, speeds) stay as they are, so the density of
+// agents is unchanged. Throws ConfigError when `agents` has no such lattice (e.g. a prime > 4).
+void scale_swarm(Config& cfg, uint32_t agents);
 
 std::string to_string(Method m);
 std::string to_string(FeatureSet f);

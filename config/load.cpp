@@ -159,9 +159,11 @@ void read_phenomenon(Section& s, PhenomenonConfig& p) {
     p.center_y = c[1];
     p.center_uniform.clear();
   }
-  s.numbers("center_uniform", p.center_uniform, 2, 2, false);
-  if (!p.center_uniform.empty() && p.center_uniform[0] > p.center_uniform[1])
-    s.fail(s.raw("center_uniform"), "center_uniform", "expected [lo, hi] with lo <= hi", show(s.raw("center_uniform")));
+  s.numbers("center_uniform", p.center_uniform, 2, 4, false);
+  const std::vector<double>& u = p.center_uniform;
+  if (!u.empty() && (u.size() == 3 || u[0] > u[1] || (u.size() == 4 && u[2] > u[3])))
+    s.fail(s.raw("center_uniform"), "center_uniform",
+           "expected [lo, hi] (both axes) or [x_lo, x_hi, y_lo, y_hi], each lo <= hi", show(s.raw("center_uniform")));
   s.positive("amplitude", p.amplitude);
   s.positive("sigma", p.sigma);
   s.nonneg("speed", p.speed);

@@ -97,14 +97,18 @@ Model::Model(const config::WorldConfig& cfg) : cfg_(cfg) {
       if (!finite(pc.center_y)) invalid(at + "center[1]", pc.center_y, "finite");
       spec.center = {pc.center_x, pc.center_y};
     } else {
-      if (pc.center_uniform.size() != 2)
-        invalid(at + "center_uniform (count)", static_cast<double>(pc.center_uniform.size()), "2 values [lo, hi]");
+      const std::vector<double>& u = pc.center_uniform;
+      if (u.size() != 2 && u.size() != 4)
+        invalid(at + "center_uniform (count)", static_cast<double>(u.size()), "[lo, hi] or [x_lo, x_hi, y_lo, y_hi]");
       spec.uniform_center = true;
-      spec.uniform_lo = pc.center_uniform[0];
-      spec.uniform_hi = pc.center_uniform[1];
-      if (!finite(spec.uniform_lo)) invalid(at + "center_uniform[0]", spec.uniform_lo, "finite");
-      if (!finite(spec.uniform_hi) || spec.uniform_hi < spec.uniform_lo)
-        invalid(at + "center_uniform[1]", spec.uniform_hi, "finite, >= center_uniform[0]");
+      spec.uniform_lo = {u[0], u.size() == 4 ? u[2] : u[0]};
+      spec.uniform_hi = {u[1], u.size() == 4 ? u[3] : u[1]};
+      for (size_t i = 0; i < u.size(); i += 2) {
+        if (!finite(u[i])) invalid(at + "center_uniform[" + std::to_string(i) + "]", u[i], "finite");
+        if (!finite(u[i + 1]) || u[i + 1] < u[i])
+          invalid(at + "center_uniform[" + std::to_string(i + 1) + "]", u[i + 1],
+                  "finite, >= center_uniform[" + std::to_string(i) + "]");
+      }
     }
     if (!finite(pc.amplitude) || pc.amplitude <= 0) invalid(at + "amplitude", pc.amplitude, "finite, > 0");
     if (!finite(pc.sigma) || pc.sigma <= 0) invalid(at + "sigma", pc.sigma, "finite, > 0");
@@ -168,8 +172,8 @@ State reset(const Model& model, uint64_t seed, uint32_t episode) {
     PhenomenonState ph;
     ph.center = spec.center;
     if (spec.uniform_center) {
-      ph.center.x = uniform(rng, spec.uniform_lo, spec.uniform_hi);
-      ph.center.y = uniform(rng, spec.uniform_lo, spec.uniform_hi);
+      ph.center.x = uniform(rng, spec.uniform_lo.x, spec.uniform_hi.x);
+      ph.center.y = uniform(rng, spec.uniform_lo.y, spec.uniform_hi.y);
     }
     if (spec.speed > 0) {
       const double dir = spec.random_direction ? uniform(rng, 0.0, 2.0 * kPi) : spec.direction;

@@ -22,9 +22,9 @@ using Neighbours = std::vector<std::vector<uint32_t>>;
 // One Gaussian phenomenon as the model sees it (validated, radians).
 struct PhenomenonSpec {
   Vec2 center;                  // fixed centre (when !uniform_center)
-  bool uniform_center = false;  // centre drawn uniform in [lo, hi]^2 each episode
-  double uniform_lo = 0.0;
-  double uniform_hi = 0.0;
+  bool uniform_center = false;  // centre drawn uniform in [lo.x, hi.x] x [lo.y, hi.y] each episode
+  Vec2 uniform_lo;
+  Vec2 uniform_hi;
   double amplitude = 1.0;       // A
   double sigma = 100.0;         // metres
   double speed = 0.0;           // m/s
@@ -37,7 +37,8 @@ class Model {
  public:
   // Validates the config and precomputes the action table. Throws std::invalid_argument naming
   // the field and the bad value when an invariant does not hold (e.g. comm_range <= 0, an empty
-  // speed list, more than 65535 agents or 65536 actions, sigma <= 0, center_uniform not [lo, hi]).
+  // speed list, more than 65535 agents or 65536 actions, sigma <= 0, center_uniform not [lo, hi] or
+  // [x_lo, x_hi, y_lo, y_hi]).
   explicit Model(const config::WorldConfig& cfg);
 
   const config::WorldConfig& config() const { return cfg_; }

@@ -303,7 +303,11 @@ PolicyArg parse_policy_arg(const std::string& arg) {
 
 int cmd_eval(const std::vector<std::string>& policies, const std::vector<std::string>& scenarios, uint32_t runs,
              const std::string& out, const std::string& mode, const std::string& config_path, int64_t seed,
-             uint32_t first_episode, const std::string& pictures) {
+             uint32_t first_episode, const std::string& pictures, uint32_t agents) {
+  if (agents > 0) {  // a count without a lattice fails here, before any run
+    config::Config probe;
+    config::scale_swarm(probe, agents);
+  }
   std::vector<PolicyArg> ps;
   for (const auto& a : policies) ps.push_back(parse_policy_arg(a));
   std::vector<launch::EvalRun> done;
@@ -315,6 +319,7 @@ int cmd_eval(const std::vector<std::string>& policies, const std::vector<std::st
       config::Config cfg = load_config(config_path);
       const std::string sc_file = resolve_scenario(sc);
       config::overlay_file(cfg, sc_file);
+      if (agents > 0) config::scale_swarm(cfg, agents);
       const std::string sc_name = fs::path(sc_file).stem().string();
       cfg.method = p.method;
       cfg.episode.episodes = runs;
@@ -435,6 +440,11 @@ int main(int argc, char** argv) {
   eval->add_option("--first-episode", e_first, "episode index of the first run (keeps test placements apart from training)")
       ->capture_default_str();
 
+  uint32_t e_agents = 0;
+  eval->add_option("--agents", e_agents,
+                   "evaluate with this many agents on a proportionally larger area (same lattice spacing, "
+                   "phenomena stretched with the area; e.g. 50 = 5 x 10, 100 = 10 x 10; default: the config's)")
+      ->check(CLI::PositiveNumber);
   std::string e_pictures;
   eval->add_option("--pictures", e_pictures, "rounds to draw of each scenario's first run, e.g. 0,50,199 (plus a GIF)");
 
@@ -451,7 +461,7 @@ int main(int argc, char** argv) {
   try {
     if (*launch_cmd) return cmd_launch(launch_file, launch_out);
     if (*train) return cmd_train(t_config, t_out, t_method, t_mode, t_episodes, t_seed, t_resume, t_pictures);
-    if (*eval) return cmd_eval(e_policies, e_scenarios, e_runs, e_out, e_mode, e_config, e_seed, e_first, e_pictures);
+    if (*eval) return cmd_eval(e_policies, e_scenarios, e_runs, e_out, e_mode, e_config, e_seed, e_first, e_pictures, e_agents);
     if (*plot_cmd) return cmd_plot(p_dir);
   } catch (const config::ConfigError& e) {
     std::fprintf(stderr, "firl: %s\n", e.what());

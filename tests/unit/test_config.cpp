@@ -155,3 +155,52 @@ TEST(Config, SecuritySectionIsReadAndValidated) {
                          "    governance: c\n    permissions: d\n    certificate: e\n    private_key: f\n");
   EXPECT_EQ(p.dds.security.private_key, "f");
 }
+
+TEST(Config, CenterUniformTakesOneRangeOrOnePerAxis) {
+  Config c = load_string("world:\n  phenomena:\n    - center_uniform: [0, 2000, 100, 900]\n");
+  ASSERT_EQ(c.world.phenomena[0].center_uniform, (std::vector<double>{0, 2000, 100, 900}));
+  EXPECT_EQ(load_string(to_yaml(c)).world.phenomena[0].center_uniform, c.world.phenomena[0].center_uniform);
+  EXPECT_NE(error_of("world:\n  phenomena:\n    - center_uniform: [0, 1, 2]\n").find("t.yaml:3: key 'center_uniform'"),
+            std::string::npos);
+  EXPECT_NE(error_of("world:\n  phenomena:\n    - center_uniform: [0, 1, 9, 2]\n").find("each lo <= hi"),
+            std::string::npos);
+  EXPECT_NE(error_of("world:\n  phenomena:\n    - center_uniform: [5, 1]\n").find("each lo <= hi"), std::string::npos);
+}
+
+TEST(ScaleSwarm, MoreAgentsOnAProportionallyLargerArea) {
+  Config two = load_string("world:\n  phenomena:\n    - center: [700, 700]\n    - center: [200, 200]\n");
+  scale_swarm(two, 100);  // 10 x 10 lattice: the area doubles on both axes, about (0, 0)
+  EXPECT_EQ(two.world.lattice_rows, 10u);
+  EXPECT_EQ(two.world.lattice_cols, 10u);
+  EXPECT_EQ(two.world.num_agents(), 100u);
+  EXPECT_DOUBLE_EQ(two.world.lattice_spacing, 200.0);  // same density
+  EXPECT_DOUBLE_EQ(two.world.phenomena[0].center_x, 1400.0);
+  EXPECT_DOUBLE_EQ(two.world.phenomena[0].center_y, 1400.0);
+  EXPECT_DOUBLE_EQ(two.world.phenomena[1].center_x, 400.0);
+  EXPECT_DOUBLE_EQ(two.world.phenomena[0].sigma, 100.0);  // sizes unchanged
+
+  Config fixed = load_string("world:\n  phenomena:\n    - center_uniform: [200, 800]\n      speed: 5\n");
+  scale_swarm(fixed, 50);  // 5 rows x 10 cols: x doubles, y stays
+  EXPECT_EQ(fixed.world.lattice_rows, 5u);
+  EXPECT_EQ(fixed.world.lattice_cols, 10u);
+  EXPECT_EQ(fixed.world.phenomena[0].center_uniform, (std::vector<double>{400, 1600, 200, 800}));
+  EXPECT_DOUBLE_EQ(fixed.world.phenomena[0].speed, 5.0);
+
+  Config same;
+  scale_swarm(same, 25);
+  EXPECT_EQ(to_yaml(same), to_yaml(Config{}));
+}
+
+TEST(ScaleSwarm, AgentCountsWithoutANearSquareLatticeAreNamed) {
+  Config c;
+  try {
+    scale_swarm(c, 47);
+    FAIL() << "47 agents accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("--agents 47: no lattice"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(c.world.num_agents(), 25u);  // unchanged
+  EXPECT_THROW(scale_swarm(c, 0), ConfigError);
+  scale_swarm(c, 36);
+  EXPECT_EQ(c.world.lattice_rows, 6u);
+}

@@ -61,6 +61,7 @@ TEST(WorldModel, RejectsNonsense) {
   bad([](config::WorldConfig& c) { c.phenomena[0].speed = -1; });
   bad([](config::WorldConfig& c) { c.phenomena[0].center_uniform = {200}; });
   bad([](config::WorldConfig& c) { c.phenomena[0].center_uniform = {800, 200}; });
+  bad([](config::WorldConfig& c) { c.phenomena[0].center_uniform = {0, 100, 900, 200}; });
 }
 
 // ---- reset ----
@@ -430,6 +431,24 @@ TEST(WorldReward, StepRewardsAreOnTheStateAfterTheMove) {
   EXPECT_EQ(s.round, 13u);
   EXPECT_EQ(r.neighbours, neighbours(m, s));
   EXPECT_DOUBLE_EQ(r.zeta[1], zeta(m, s, s.positions[1]));
+}
+
+TEST(WorldReset, UniformCentrePerAxis) {
+  config::WorldConfig cfg;
+  cfg.phenomena[0].center_uniform = {1000, 1100, 0, 50};
+  const Model m{cfg};
+  double x_hi = 0, y_hi = 0;
+  for (uint32_t ep = 0; ep < 100; ++ep) {
+    const Vec2 c = reset(m, 5, ep).phenomena[0].center;
+    EXPECT_GE(c.x, 1000.0);
+    EXPECT_LE(c.x, 1100.0);
+    EXPECT_GE(c.y, 0.0);
+    EXPECT_LE(c.y, 50.0);
+    x_hi = std::max(x_hi, c.x);
+    y_hi = std::max(y_hi, c.y);
+  }
+  EXPECT_GT(x_hi, 1080.0);
+  EXPECT_GT(y_hi, 40.0);
 }
 
 }  // namespace
