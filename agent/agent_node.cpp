@@ -132,6 +132,7 @@ struct AgentNode::Impl {
   uint32_t weights_rejected = 0;
   uint32_t last_round = 0;
   Clock::time_point last_heartbeat{};
+  bool was_linked = false;
   Clock::time_point t0 = Clock::now();
 
   explicit Impl(NodeOptions o) : opt(std::move(o)), cfg(opt.config) {}
@@ -230,8 +231,16 @@ struct AgentNode::Impl {
     log("policy version " + std::to_string(w.version) + " from " + from + " (" + w.spec.describe() + ")");
   }
 
+  // Both ends of the round are matched on this side: the coordinator's perception writer and its
+  // decision reader. The coordinator starts round 0 only when every agent says so (kLinked), as
+  // its own view of the match can come first, and a perception sent then would be lost.
+  bool linked() const { return perception_in->matched() > 0 && decision_out->matched() > 0; }
+
   void heartbeat(bool force) {
+    const bool now_linked = linked();
+    if (now_linked != was_linked) force = true;
     if (!force && seconds_since(last_heartbeat) < 1.0) return;
+    was_linked = now_linked;
     Status s;
     s.role = Role::kAgent;
     s.id = id;
@@ -240,6 +249,7 @@ struct AgentNode::Impl {
     s.run = current_run;
     s.policy_version = core->policy().version();
     s.rejected = core->rejected().total() + weights_rejected;
+    if (now_linked) s.text = kLinked;
     status_out->write(s);
     last_heartbeat = Clock::now();
   }

@@ -1,47 +1,59 @@
 #!/usr/bin/env bash
-# Runs bench_learner for torch threads {1,2} x OPENBLAS_NUM_THREADS {1,2}, with and without the
-# target cache, and the Python peers, in one go; prints one table with updates/s and the ratio to
-# the dense Python peer (torch 1 thread, OpenBLAS 2 threads, its best configuration).
-# Usage: bench/run_learner_bench.sh [BUILD_DIR]   (default: build-policy next to this folder)
+# DQN updates/s of firl's learner beside the Python PyTorch peers of ../shared/peers, in one run:
+# the peers (dense batched, torch threads {1,2} x OPENBLAS_NUM_THREADS {1,2}; edge-list) and
+# bench_learner (torch threads {1,2} x OpenBLAS {1,2}, with and without the target cache).
+# Every configuration runs REPEATS times (default 3), interleaved, so that a burst of load hits
+# all of them alike; the table gives each one's median and the ratio of medians to the dense peer
+# in its best configuration measured in this run.
+# Usage: bench/run_learner_bench.sh [BUILD_DIR] [REPEATS]   (default: build next to this folder, 3)
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
-build="${1:-$here/../build-policy}"
+build="${1:-$here/../build}"
+repeats="${2:-${FIRL_BENCH_REPEATS:-3}}"
 bin="$build/bin/bench_learner"
-peers=/work/shared/peers
+peers="${FIRL_PEERS:-$here/../../shared/peers}"
 py=/usr/bin/python3
-[ -x "$bin" ] || { echo "missing $bin (build target bench_learner)" >&2; exit 1; }
+[ -x "$bin" ] || { echo "missing $bin (configure with -DFIRL_BUILD_BENCH=ON, build target bench_learner)" >&2; exit 1; }
+[ -f "$peers/pytorch_dqn_dense.py" ] || { echo "missing the Python peers in $peers (set FIRL_PEERS)" >&2; exit 1; }
 
-rate() { sed -n 's/.*: \([0-9.]*\) updates\/s.*/\1/p' | head -1; }
-
-declare -a names rates
-run() {  # name, command...
-  local name="$1"; shift
-  local out; out="$("$@" 2>/dev/null)"
-  echo "  $out" >&2
-  names+=("$name"); rates+=("$(echo "$out" | rate)")
-}
-
-echo "running (each line is one process)..." >&2
-dense=""
+names=() cmds=()
+add() { names+=("$1"); cmds+=("$2"); }
 for blas in 1 2; do
   for tt in 1 2; do
-    out="$(OPENBLAS_NUM_THREADS=$blas $py $peers/pytorch_dqn_dense.py $tt 2>/dev/null)"; echo "  $out" >&2
-    names+=("python dense       torch=$tt blas=$blas"); rates+=("$(echo "$out" | rate)")
-    if [ "$tt" = 1 ] && [ "$blas" = 2 ]; then dense="${rates[-1]}"; fi
+    add "python dense       torch=$tt blas=$blas" "OPENBLAS_NUM_THREADS=$blas $py $peers/pytorch_dqn_dense.py $tt"
   done
 done
-out="$(OPENBLAS_NUM_THREADS=2 $py $peers/pytorch_dqn_edgelist.py 1 60 2>/dev/null)"; echo "  $out" >&2
-names+=("python edgelist    torch=1 blas=2"); rates+=("$(echo "$out" | rate)")
+add "python edgelist    torch=1 blas=2" "OPENBLAS_NUM_THREADS=2 $py $peers/pytorch_dqn_edgelist.py 1 60"
 for blas in 1 2; do
   for tt in 1 2; do
-    run "C++ dense+cache    torch=$tt blas=$blas" env OPENBLAS_NUM_THREADS=$blas "$bin" --torch-threads $tt
-    run "C++ dense no cache torch=$tt blas=$blas" env OPENBLAS_NUM_THREADS=$blas "$bin" --torch-threads $tt --no-cache
+    add "C++ dense+cache    torch=$tt blas=$blas" "OPENBLAS_NUM_THREADS=$blas $bin --torch-threads $tt"
+    add "C++ dense no cache torch=$tt blas=$blas" "OPENBLAS_NUM_THREADS=$blas $bin --torch-threads $tt --no-cache"
   done
 done
 
-printf '\n%-38s %12s %14s\n' "configuration" "updates/s" "x dense peer"
+declare -A samples
+echo "running ${#names[@]} configurations x $repeats, interleaved (load at start: $(cut -d' ' -f1-3 /proc/loadavg))..." >&2
+for ((r = 1; r <= repeats; ++r)); do
+  for i in "${!names[@]}"; do
+    out="$(bash -c "${cmds[$i]}" 2>/dev/null || true)"
+    rate="$(echo "$out" | sed -n 's/.*: \([0-9.]*\) updates\/s.*/\1/p' | head -1)"
+    echo "  [$r/$repeats] ${names[$i]}: ${rate:-failed}" >&2
+    samples[$i]="${samples[$i]:-} ${rate:-nan}"
+  done
+done
+median() { tr ' ' '\n' | grep -v -e '^$' -e nan | sort -g | awk '{a[NR]=$1} END{ if (NR==0) print "nan"; else if (NR%2) print a[(NR+1)/2]; else printf "%.1f\n", (a[NR/2]+a[NR/2+1])/2 }'; }
+declare -a med
+dense=0 dense_name=""
 for i in "${!names[@]}"; do
-  r="${rates[$i]:-nan}"
-  printf '%-38s %12s %14s\n' "${names[$i]}" "$r" "$(awk -v a="$r" -v b="$dense" 'BEGIN{ if (b>0 && a>0) printf "%.2f", a/b; else print "-" }')"
+  med[$i]="$(echo "${samples[$i]}" | median)"
+  if [[ "${names[$i]}" == "python dense"* ]] && awk -v a="${med[$i]}" -v b="$dense" 'BEGIN{exit !(a+0>b+0)}'; then
+    dense="${med[$i]}" dense_name="${names[$i]}"
+  fi
 done
-echo "(x dense peer: relative to python dense torch=1 blas=2 = $dense updates/s, measured in this run)"
+printf '\n%-38s %10s %22s %13s\n' "configuration" "median/s" "runs (updates/s)" "x dense peer"
+for i in "${!names[@]}"; do
+  printf '%-38s %10s %22s %13s\n' "${names[$i]}" "${med[$i]}" "$(echo ${samples[$i]} | tr ' ' '/')" \
+    "$(awk -v a="${med[$i]}" -v b="$dense" 'BEGIN{ if (b>0 && a>0) printf "%.2f", a/b; else print "-" }')"
+done
+echo "(x dense peer: ratio of medians to the best dense peer, $dense_name = $dense updates/s, in this run;"
+echo " batch 32 graphs x 25 nodes, hidden 256; $(nproc) cores; load at end: $(cut -d' ' -f1-3 /proc/loadavg))"

@@ -213,19 +213,30 @@ struct CoordinatorApp::Impl {
     return std::to_string(count) + " of " + std::to_string(n()) + " missing: " + s;
   }
 
+  // Agents whose last status does not say they are linked (protocol kLinked), as "3, 7".
+  std::string unlinked_agents() const {
+    std::string s;
+    for (const auto& [i, st] : agents)
+      if (st.first.text != kLinked) s += (s.empty() ? "" : ", ") + std::to_string(i);
+    return s;
+  }
+
   void wait_for_agents() {
     if (inprocess()) return;
     const auto t0 = Clock::now();
     log("waiting for " + std::to_string(n()) + " agents");
     while (!stopping) {
       poll_status();
-      // Present, and listening: round 0's perceptions must not go out before every agent matched.
-      if (agents.size() >= n() && link->ready()) break;
+      // Present, and listening on both sides: round 0's perceptions must not go out before every
+      // agent has matched this coordinator's endpoints (its view of the match can come first).
+      if (agents.size() >= n() && unlinked_agents().empty() && link->ready()) break;
       if (seconds_since(t0) > cfg.coordinator.discovery_timeout_s)
         throw std::runtime_error("agents did not appear within " + std::to_string(cfg.coordinator.discovery_timeout_s) +
                                  " s (coordinator.discovery_timeout_s): " +
-                                 (agents.size() >= n() ? "all report status, but " + link->describe_unready()
-                                                       : missing_agents()) +
+                                 (agents.size() < n()            ? missing_agents()
+                                  : !unlinked_agents().empty() ? "all report status, but agents " + unlinked_agents() +
+                                                                     " have not matched this coordinator's endpoints"
+                                                               : "all report status, but " + link->describe_unready()) +
                                  (cfg.dds.security.enabled
                                       ? " (with DDS-Security, Fast DDS 2.9 sometimes leaves a pair of participants "
                                         "unmatched; see docs/deploy.md, 'Known limits')"

@@ -144,7 +144,10 @@ struct Status {
   uint64_t updates = 0;          // learner: DQN updates done
   float loss = 0.0f;             // learner: last mean loss
   uint32_t rejected = 0;         // malformed inputs rejected so far
-  std::string text;              // free form (e.g. an id request token)
+  std::string text;              // free form (e.g. an id request token); an agent's heartbeat says
+                                 // kLinked once its perception and decision endpoints are matched
 };
+
+inline constexpr const char* kLinked = "linked";
 
 }  // namespace firl
