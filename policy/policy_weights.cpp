@@ -1,36 +1,20 @@
 // Spec, expected tensor layout, validation, checksum and message conversion of policy weights.
 #include "policy/policy_weights.hpp"
 
-#include <array>
 #include <cmath>
 #include <cstring>
 #include <sstream>
+
+#include "protocol/crc32.hpp"
 
 namespace firl::policy {
 
 namespace {
 
-// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320), table built once.
-const std::array<uint32_t, 256>& crc_table() {
-  static const std::array<uint32_t, 256> table = [] {
-    std::array<uint32_t, 256> t{};
-    for (uint32_t i = 0; i < 256; ++i) {
-      uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
-  return table;
-}
-
+// CRC-32 over the message fields, in a fixed byte order.
 class Crc32 {
  public:
-  void bytes(const void* data, size_t n) {
-    const auto& t = crc_table();
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < n; ++i) crc_ = t[(crc_ ^ p[i]) & 0xFFu] ^ (crc_ >> 8);
-  }
+  void bytes(const void* data, size_t n) { crc_ = crc32(data, n, crc_); }
   // Little-endian u32, whatever the host order.
   void u32(uint32_t v) {
     const unsigned char b[4] = {static_cast<unsigned char>(v), static_cast<unsigned char>(v >> 8),
@@ -43,10 +27,10 @@ class Crc32 {
     u32(static_cast<uint32_t>(s.size()));
     bytes(s.data(), s.size());
   }
-  uint32_t value() const { return crc_ ^ 0xFFFFFFFFu; }
+  uint32_t value() const { return crc_; }
 
  private:
-  uint32_t crc_ = 0xFFFFFFFFu;
+  uint32_t crc_ = 0;
 };
 
 std::string shape_string(const std::vector<uint32_t>& shape) {

@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "protocol/crc32.hpp"
+
 namespace firl::recorder {
 
 // Opcodes of the MCAP records this library writes or understands.
@@ -47,7 +49,7 @@ class McapError : public std::runtime_error {
 };
 
 // CRC-32 (ISO-HDLC, as zlib's crc32): pass the previous result to continue over more bytes.
-uint32_t crc32(const void* data, size_t size, uint32_t previous = 0);
+using firl::crc32;
 
 // Chunk compression.
 enum class Compression { kNone, kZstd, kLz4 };

@@ -1,5 +1,5 @@
-// firl-learner as a process with firl-coordinator (and firl-agent processes), on domains 121
-// and 123 of their own (test_learner_process_learning.cpp, label system, uses 122):
+// firl-learner as a process with firl-coordinator (and firl-agent processes), on domains 141
+// and 143 of their own (test_learner_process_learning.cpp, label system, uses 142):
 //   (a) deterministic training is repeatable: two in-process runs with the same seed write the
 //       same train_episodes.csv (wall_s aside), and the same training with 9 agent processes
 //       gives the same episodes (coverage, reward, loss, updates ...) as in-process.
@@ -38,7 +38,7 @@ Rows without_wall(Rows rows) {
 
 TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
   const std::string dir = run_dir("learner_repeatable");
-  const Env env = learner_env(121);
+  const Env env = learner_env(141);
   const std::string cfg = config("learner9.yaml");
   Training a{dir + "/inproc_a", 0, {}}, b{dir + "/inproc_b", 0, {}}, p{dir + "/processes", 9, {}};
   ASSERT_NO_FATAL_FAILURE(train(a, cfg, env));
@@ -67,7 +67,7 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
 
 TEST(LearnerProcess, ResumesFromCheckpointAfterKill) {
   const std::string dir = run_dir("learner_resume");
-  const Env env = learner_env(123);
+  const Env env = learner_env(143);
   const std::string cfg = config("learner9_resume.yaml");
 
   // The reference: episodes 0..2 without interruption.

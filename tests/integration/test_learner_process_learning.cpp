@@ -1,5 +1,5 @@
 // Learning happens (label system, ~50-70 s here): firl-learner with firl-coordinator --inproc on
-// domain 122, 14 short episodes on the training scenario (configs/learn25.yaml): the mean
+// domain 142, 14 short episodes on the training scenario (configs/learn25.yaml): the mean
 // coverage of the last 3 episodes must be clearly above that of the first 3. The run is
 // deterministic (same seed, same numbers), so this checks that training, as configured, improves
 // the policy; a control with lr 1e-9 (no learning) and the same epsilon schedule falls instead.
@@ -29,7 +29,7 @@ double mean(const std::vector<double>& v, size_t from, size_t to) {
 
 TEST(LearnerLearning, CoverageImprovesWithTraining) {
   const std::string dir = run_dir("learner_learns");
-  const Env env = learner_env(122);
+  const Env env = learner_env(142);
   const uint32_t episodes = 14;
   Training t{dir, 0, {"--scenario", source("launch/scenarios/train.yaml"), "--episodes", std::to_string(episodes)}};
   const auto t0 = std::chrono::steady_clock::now();
