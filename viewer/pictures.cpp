@@ -342,10 +342,8 @@ PictureResult write_episode_pictures(const config::Config& cfg, const std::vecto
       if (k++ % std::max(1u, opt.gif_every) != 0 && r != by_round.rbegin()->first) continue;
       ++frames;
       words += std::to_string(r) + " ";
-      uint32_t inside = 0;
       for (const auto* a : v) {
         const bool in = a->zeta > cfg.world.threshold;
-        inside += in;
         agents << a->x << ' ' << a->y << ' ' << cfg.world.coverage_range / 2 << ' ' << (in ? 0x2b8a3e : 0x1864ab)
                << '\n';
       }
