@@ -390,7 +390,8 @@ struct AgentNode::Impl {
     uint32_t missing = 0;
     if (!opt.asynchronous) {
       // Wait for the neighbours' exports of this round, and for the weights asked for.
-      const auto deadline = Clock::now() + std::chrono::microseconds(static_cast<int64_t>(cfg.agent.export_deadline_ms * 1000));
+      const double wait_ms = p.min_policy_version > 0 ? 1000 * kDeterministicWaitS : cfg.agent.export_deadline_ms;
+      const auto deadline = Clock::now() + std::chrono::microseconds(static_cast<int64_t>(wait_ms * 1000));
       pump();
       {
         std::lock_guard<std::mutex> lk(inbox_mu);
@@ -418,7 +419,7 @@ struct AgentNode::Impl {
         std::lock_guard<std::mutex> lk(inbox_mu);
         awaiting = false;
       }
-      const auto wdeadline = Clock::now() + std::chrono::seconds(30);
+      const auto wdeadline = Clock::now() + std::chrono::milliseconds(static_cast<int64_t>(1000 * kDeterministicWaitS));
       while (!stopping && core->policy().version() < p.min_policy_version && Clock::now() < wdeadline &&
              !new_run_announced()) {
         signal.wait_for(std::chrono::milliseconds(50));

@@ -3,8 +3,9 @@
 //
 // Synchronous mode (training, evaluation, tests), per round: take this agent's perception,
 // publish the export, wait for the neighbours' exports of the same round up to
-// agent.export_deadline_ms, wait (deterministic training) for the policy version the perception
-// asks for, decide, publish the decision. Asynchronous mode (deployment): every
+// agent.export_deadline_ms (deterministic training: up to kDeterministicWaitS, so that a loaded
+// machine cannot change the run), wait (deterministic training) for the policy version the
+// perception asks for, decide, publish the decision. Asynchronous mode (deployment): every
 // agent.async_period_s, run a round on the newest perception and the latest exports at hand.
 //
 // The coordinator may die and another start at any time: the agent keeps blocking on its DDS

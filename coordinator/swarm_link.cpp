@@ -52,7 +52,11 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
   for (const auto& p : perceptions) perception_.at(p.agent_id)->write(p);
   std::vector<std::optional<Decision>> out(num_agents_);
   uint32_t have = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::microseconds(static_cast<int64_t>(deadline_ms_ * 1000));
+  // Deterministic training: an agent may wait kDeterministicWaitS for its neighbours' exports and
+  // as long again for the weights; a decision is held only past both.
+  const bool deterministic = !perceptions.empty() && perceptions[0].min_policy_version > 0;
+  const double wait_ms = deadline_ms_ + (deterministic ? 2000 * kDeterministicWaitS : 0.0);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::microseconds(static_cast<int64_t>(wait_ms * 1000));
   std::vector<Decision> batch;
   while (have < num_agents_) {
     batch.clear();

@@ -51,7 +51,8 @@ learner:
   eps_max: 0.99
   eps_decay: 0.1
   weights_every: 50
-  deterministic: true
+  deterministic: true   # rounds wait for the update, the weight push and every agent's exports and
+                        # decision (up to 30 s each): repeatable given the seed, slower under load
   threads: 1
 dds:
   profile: local        # local | local-udp | network | discovery-server

@@ -30,7 +30,8 @@ struct Perception {
   Vec2 position;                        // metres
   double zeta = 0.0;                    // phenomenon value at the agent
   std::vector<NeighbourSense> neighbours;  // within communication range, self excluded
-  uint32_t min_policy_version = 0;      // deterministic training: decide only with >= this
+  uint32_t min_policy_version = 0;      // deterministic training: decide only with >= this, and
+                                        // wait for every neighbour's export (kDeterministicWait)
   // The radio's scope: agents within comm range + the export margin (a superset of neighbours),
   // whose exports this agent listens to. Empty when exports are not scoped. Not used by the
   // aggregate program: it only tells the agent's DDS layer which partitions to subscribe to.
@@ -149,5 +150,11 @@ struct Status {
 };
 
 inline constexpr const char* kLinked = "linked";
+
+// Deterministic training (Perception::min_policy_version > 0) trades speed for repeatability: an
+// agent waits this long for its neighbours' exports and for the weights asked for (instead of
+// agent.export_deadline_ms), and the coordinator this long beyond its decision deadline, so that
+// a loaded machine slows the run down rather than changing it. Seconds.
+inline constexpr double kDeterministicWaitS = 30.0;
 
 }  // namespace firl
