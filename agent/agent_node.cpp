@@ -375,6 +375,22 @@ struct AgentNode::Impl {
     return out;
   }
 
+  // The neighbours whose export of p's round is not at hand, with what is: "4 (latest 2/17, in scope)".
+  std::string describe_missing(const Perception& p) const {
+    std::string out;
+    for (const auto& n : p.neighbours) {
+      auto it = latest.find(n.id);
+      if (it != latest.end() && it->second.run == p.run && it->second.episode == p.episode &&
+          it->second.round == p.round)
+        continue;
+      out += (out.empty() ? "" : ", ") + std::to_string(n.id) + " (latest " +
+             (it == latest.end() ? std::string("none")
+                                 : std::to_string(it->second.episode) + "/" + std::to_string(it->second.round)) +
+             (std::binary_search(scope.begin(), scope.end(), n.id) ? ", in scope)" : ", not in scope)");
+    }
+    return out;
+  }
+
   void run_round(const Perception& p) {
     Export e;
     try {
@@ -409,16 +425,24 @@ struct AgentNode::Impl {
         await_round = p.round;
         awaiting = !await_ids.empty();
       }
+      const auto wait_start = Clock::now();
+      // The exports already in the inbox left await_ids above and will wake no one: take them in
+      // before the first look (else a round whose last missing exports were already in the inbox
+      // sleeps to the deadline).
       while (!stopping) {
+        pump();
         round_exports(p, missing);
         if (missing == 0 || Clock::now() >= deadline || new_run_announced()) break;
         signal.wait_until(deadline);
-        pump();
       }
       {
         std::lock_guard<std::mutex> lk(inbox_mu);
         awaiting = false;
       }
+      if (seconds_since(wait_start) > 1.0 || (missing > 0 && p.min_policy_version > 0))
+        log("round " + std::to_string(p.episode) + "/" + std::to_string(p.round) + ": waited " +
+            std::to_string(seconds_since(wait_start)) + " s for exports, " + std::to_string(missing) + " missing (" +
+            describe_missing(p) + ")");
       const auto wdeadline = Clock::now() + std::chrono::milliseconds(static_cast<int64_t>(1000 * kDeterministicWaitS));
       while (!stopping && core->policy().version() < p.min_policy_version && Clock::now() < wdeadline &&
              !new_run_announced()) {
