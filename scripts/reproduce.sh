@@ -16,7 +16,7 @@ METHODS="${FIRL_METHODS:-firl gnn mlp}"
 EPISODES="${FIRL_EPISODES:-100}"
 EVAL_RUNS="${FIRL_EVAL_RUNS:-64}"
 GEN_AGENTS="${FIRL_GEN_AGENTS:-50 100}"   # generalisation: evaluate with these swarm sizes too
-GEN_RUNS="${FIRL_GEN_RUNS:-32}"
+GEN_RUNS="${FIRL_GEN_RUNS:-16}"
 if [[ "${FIRL_SKIP_BUILD:-0}" != 1 ]]; then
   ./scripts/install_deps.sh
   ./scripts/build.sh
