@@ -79,6 +79,18 @@ void expect_same(const std::vector<Sent>& sent, const std::vector<McapMessage>& 
   }
 }
 
+// Offset of the first Chunk record (opcode 0x06) of an MCAP file's bytes, 0 if none.
+size_t first_chunk(const std::string& bytes) {
+  size_t pos = kMagicSize;
+  while (pos < bytes.size()) {
+    if (bytes[pos] == 0x06) return pos;
+    uint64_t len = 0;
+    std::memcpy(&len, bytes.data() + pos + 1, 8);
+    pos += kRecordPrefix + len;
+  }
+  return 0;
+}
+
 }  // namespace
 
 TEST(McapCrc, KnownValues) {
@@ -170,16 +182,7 @@ TEST(McapReader, ChunkCrcMismatchNamesTheChunk) {
   std::remove(path.c_str());
   // Find the chunk record (opcode 0x06 after the header, schemas and channels) and flip a byte
   // of a message payload inside it.
-  size_t pos = kMagicSize, chunk = 0;
-  while (pos < bytes.size()) {
-    uint64_t len = 0;
-    std::memcpy(&len, bytes.data() + pos + 1, 8);
-    if (bytes[pos] == 0x06) {
-      chunk = pos;
-      break;
-    }
-    pos += kRecordPrefix + len;
-  }
+  const size_t chunk = first_chunk(bytes);
   ASSERT_GT(chunk, 0u);
   bytes[chunk + 200] ^= 0x01;
   try {
@@ -298,16 +301,7 @@ TEST(McapReader, ChunkClaimingAHugeSizeAllocatesOnlyWhatItHolds) {
   write_sample(path, Compression::kLz4, 10, 1 << 20);  // one lz4 chunk
   std::string bytes = slurp(path);
   std::remove(path.c_str());
-  size_t pos = kMagicSize, chunk = 0;
-  while (pos < bytes.size()) {
-    uint64_t len = 0;
-    std::memcpy(&len, bytes.data() + pos + 1, 8);
-    if (bytes[pos] == 0x06) {
-      chunk = pos;
-      break;
-    }
-    pos += kRecordPrefix + len;
-  }
+  const size_t chunk = first_chunk(bytes);
   ASSERT_GT(chunk, 0u);
   const uint64_t claimed = uint64_t{1} << 30;
   std::memcpy(&bytes[chunk + kRecordPrefix + 16], &claimed, 8);  // after the start and end times
