@@ -24,6 +24,10 @@ namespace firl::agent {
 
 using Clock = std::chrono::steady_clock;
 
+// A wait for exports or weights longer than this is logged while it lasts (once per round), so a
+// stalled swarm names the neighbour it waits for long before the wait ends. Seconds.
+constexpr int kStallNoticeS = 5;
+
 namespace {
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -429,11 +433,18 @@ struct AgentNode::Impl {
       // The exports already in the inbox left await_ids above and will wake no one: take them in
       // before the first look (else a round whose last missing exports were already in the inbox
       // sleeps to the deadline).
+      // A long wait is told while it lasts (once), naming whom it waits for.
+      auto notice_at = wait_start + std::chrono::milliseconds(static_cast<int64_t>(1000 * kStallNoticeS));
       while (!stopping) {
         pump();
         round_exports(p, missing);
         if (missing == 0 || Clock::now() >= deadline || new_run_announced()) break;
-        signal.wait_until(deadline);
+        if (Clock::now() >= notice_at) {
+          log("round " + std::to_string(p.episode) + "/" + std::to_string(p.round) + ": still waiting for exports after " +
+              std::to_string(kStallNoticeS) + " s: " + describe_missing(p));
+          notice_at = deadline;
+        }
+        signal.wait_until(std::min(deadline, notice_at));
       }
       {
         std::lock_guard<std::mutex> lk(inbox_mu);
@@ -443,11 +454,19 @@ struct AgentNode::Impl {
         log("round " + std::to_string(p.episode) + "/" + std::to_string(p.round) + ": waited " +
             std::to_string(seconds_since(wait_start)) + " s for exports, " + std::to_string(missing) + " missing (" +
             describe_missing(p) + ")");
-      const auto wdeadline = Clock::now() + std::chrono::milliseconds(static_cast<int64_t>(1000 * kDeterministicWaitS));
+      const auto wstart = Clock::now();
+      const auto wdeadline = wstart + std::chrono::milliseconds(static_cast<int64_t>(1000 * kDeterministicWaitS));
+      bool told = false;
       while (!stopping && core->policy().version() < p.min_policy_version && Clock::now() < wdeadline &&
              !new_run_announced()) {
         signal.wait_for(std::chrono::milliseconds(50));
         pump();
+        if (!told && seconds_since(wstart) > kStallNoticeS) {
+          told = true;
+          log("round " + std::to_string(p.episode) + "/" + std::to_string(p.round) +
+              ": still waiting for policy version " + std::to_string(p.min_policy_version) + " after " +
+              std::to_string(kStallNoticeS) + " s (have " + std::to_string(core->policy().version()) + ")");
+        }
       }
       if (new_run_announced()) return;  // the coordinator that asked is gone: no decision
       if (core->policy().version() < p.min_policy_version)

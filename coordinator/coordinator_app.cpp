@@ -237,13 +237,17 @@ struct CoordinatorApp::Impl {
                                   : !unlinked_agents().empty() ? "all report status, but agents " + unlinked_agents() +
                                                                      " have not matched this coordinator's endpoints"
                                                                : "all report status, but " + link->describe_unready()) +
-                                 (cfg.dds.security.enabled
-                                      ? " (with DDS-Security, Fast DDS 2.9 sometimes leaves a pair of participants "
-                                        "unmatched; see docs/deploy.md, 'Known limits')"
-                                      : std::string()));
+                                 security_hint());
       signal.wait_for(std::chrono::milliseconds(100));
     }
     if (!stopping) log("all " + std::to_string(n()) + " agents present after " + std::to_string(seconds_since(t0)) + " s");
+  }
+
+  // Appended to every error about a peer that did not answer over DDS.
+  std::string security_hint() const {
+    return cfg.dds.security.enabled ? " (with DDS-Security, Fast DDS 2.9 sometimes leaves a pair of participants "
+                                      "unmatched; see docs/deploy.md, 'Known limits')"
+                                    : std::string();
   }
 
   void wait_for_learner() {
@@ -256,7 +260,7 @@ struct CoordinatorApp::Impl {
       if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
         throw std::runtime_error("the learner did not publish weights within " +
                                  std::to_string(cfg.coordinator.learner_timeout_s) + " s (is firl-learner running on domain " +
-                                 std::to_string(participant->domain()) + "?)");
+                                 std::to_string(participant->domain()) + "?)" + security_hint());
       signal.wait_for(std::chrono::milliseconds(100));
     }
   }
@@ -340,7 +344,8 @@ struct CoordinatorApp::Impl {
       if (acked + cfg.coordinator.max_learner_lag >= sent) return;
       if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
         throw std::runtime_error("the learner fell behind by more than " + std::to_string(cfg.coordinator.max_learner_lag) +
-                                 " rounds and did not catch up within " + std::to_string(cfg.coordinator.learner_timeout_s) + " s");
+                                 " rounds and did not catch up within " + std::to_string(cfg.coordinator.learner_timeout_s) + " s" +
+                                 security_hint());
       signal.wait_for(std::chrono::milliseconds(20));
     }
   }
@@ -356,7 +361,7 @@ struct CoordinatorApp::Impl {
       if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
         throw std::runtime_error("the learner did not acknowledge graph step (episode " + std::to_string(episode) +
                                  ", round " + std::to_string(round) + ") within " +
-                                 std::to_string(cfg.coordinator.learner_timeout_s) + " s");
+                                 std::to_string(cfg.coordinator.learner_timeout_s) + " s" + security_hint());
       signal.wait_for(std::chrono::milliseconds(20));
     }
   }

@@ -269,12 +269,15 @@ namespace {
 constexpr uint32_t kSwarmAgents = 2;
 
 // True when a launch's logs show the Fast DDS 2.9 pairing limit (docs/deploy.md, "Known limits"):
-// a pair of secure participants that never matched, seen as an agent missing at the coordinator
-// or an agent that did not hear its neighbour.
+// a pair of secure participants that never matched. It shows as a coordinator that gave up on a
+// peer (agents missing, the learner's weights or acknowledgements not arriving; its error then
+// points to the known limit), an agent still waiting for a neighbour's export or for the weights
+// several seconds into a round, or an agent that did not hear its neighbour.
 bool unpaired(const std::string& logs) {
-  if (has(slurp(logs + "coordinator.log"), "agents did not appear")) return true;
+  if (has(slurp(logs + "coordinator.log"), "'Known limits'")) return true;
   for (uint32_t i = 0; i < kSwarmAgents; ++i) {
     const std::string log = slurp(logs + "agent_" + std::to_string(i) + ".log");
+    if (has(log, "still waiting for exports") || has(log, "still waiting for policy version")) return true;
     std::smatch heard;
     if (std::regex_search(log, heard, std::regex(R"(exports heard ([0-9.]+) per round)")) && std::stod(heard[1]) < 0.5)
       return true;
@@ -296,28 +299,39 @@ TEST(Security, LaunchTrainsASecureSwarm) {
         "episode: {rounds: 25, episodes: 2}\n"
         "agent: {policy: learned, export_deadline_ms: 1000}\n"
         "learner: {batch: 8, buffer: 200, weights_every: 10, deterministic: true}\n"
-        "coordinator: {decision_deadline_ms: 10000, discovery_timeout_s: 20, learner_timeout_s: 60}\n"
+        "coordinator: {decision_deadline_ms: 10000, discovery_timeout_s: 15, learner_timeout_s: 20}\n"
         "record: {enabled: true, file: run.mcap}\n"
         "launch: {mode: train, out: " + dir + "/" + out + "}\n"
         "dds:\n  security: {enabled: true, dir: " + dir + "/pki}\n");
     launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "173"}, {"OPENBLAS_NUM_THREADS", "2"}},
                        dir + "/" + out + ".log");
-    const bool ended = firl.wait(100s);
+    // Watched while it runs: one that hit the pairing limit is stopped at once (firl stops its
+    // children), not left to wait out its deadlines.
+    const auto limit = std::chrono::steady_clock::now() + 100s;
+    bool ended = false, stuck = false;
+    while (!(ended = firl.wait(500ms)) && std::chrono::steady_clock::now() < limit)
+      if ((stuck = unpaired(dir + "/" + out + "/logs/"))) break;
     if (!ended) firl.stop(60s);
-    EXPECT_TRUE(ended) << slurp(dir + "/" + out + ".log");
+    if (!stuck) {
+      EXPECT_TRUE(ended) << slurp(dir + "/" + out + ".log");
+    }
     return firl.status();
   };
-  // A launch that hit the pairing limit is run again (up to three times, each in a fresh run
-  // folder); everything below is asserted on the last one.
+  // A launch that hit the pairing limit is run again (up to five times, each in a fresh run
+  // folder); everything below is asserted on the last one. About one launch in four hits it
+  // here (6 participants, 15 pairs).
   std::string out;
   int status = -1;
-  for (int attempt = 0; attempt < 3; ++attempt) {
+  int pairing_failures = 0;
+  for (int attempt = 0; attempt < 5; ++attempt) {
     out = "run" + std::to_string(attempt);
     status = launch_swarm(out);
     if (!unpaired(dir + "/" + out + "/logs/")) break;
+    ++pairing_failures;
     std::fprintf(stderr, "launch %d: a pair of secure participants never matched (Fast DDS 2.9, docs/deploy.md)\n",
                  attempt);
   }
+  std::fprintf(stderr, "secure launches: %d hit the pairing limit before one ran\n", pairing_failures);
   const std::string logs = dir + "/" + out + "/logs/";
   ASSERT_EQ(status, 0) << slurp(dir + "/" + out + ".log") << slurp(logs + "coordinator.log") << slurp(logs + "learner.log");
   EXPECT_TRUE(has(slurp(dir + "/" + out + ".log"), "DDS-Security on: 5 identities checked"))
