@@ -88,7 +88,7 @@ struct LearnerConfig {
   double eps_max = 0.99;
   double eps_decay = 0.1;           // lambda in eps = min + (max - min) exp(-lambda episode)
   uint32_t weights_every = 50;      // publish weights every K updates (and at episode ends)
-  bool deterministic = true;        // rounds wait for the update and the weight push
+  bool deterministic = true;        // rounds wait for a due weight push (the update overlaps the next round)
   int threads = 1;                  // libtorch intra-op threads
   uint32_t checkpoint_every = 1;    // episodes between checkpoints
 };

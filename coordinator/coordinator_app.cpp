@@ -350,20 +350,23 @@ struct CoordinatorApp::Impl {
     }
   }
 
-  // Deterministic training: wait until the learner has trained on (episode, round).
-  void wait_learner_ack(uint32_t episode, uint32_t round) {
+  // Deterministic training: wait until the learner has taken (episode, round) and said which
+  // weights version training on it leaves (kLearnerNext, sent before the update, or the "ack"
+  // after it); returns that version. The update overlaps the next round.
+  uint32_t wait_learner_next(uint32_t episode, uint32_t round) {
     const auto t0 = Clock::now();
     while (!stopping) {
       poll_status();
-      if (learner_seen && learner.text == "ack" && learner.run == run_id &&
+      if (learner_seen && (learner.text == "ack" || learner.text == kLearnerNext) && learner.run == run_id &&
           (learner.episode > episode || (learner.episode == episode && learner.round >= round)))
-        return;
+        return learner.policy_version;
       if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
         throw std::runtime_error("the learner did not acknowledge graph step (episode " + std::to_string(episode) +
                                  ", round " + std::to_string(round) + ") within " +
                                  std::to_string(cfg.coordinator.learner_timeout_s) + " s" + security_hint());
       signal.wait_for(std::chrono::milliseconds(20));
     }
+    return learner.policy_version;  // stopping: not used
   }
 
   float epsilon_for(uint32_t episode) const {
@@ -499,8 +502,7 @@ struct CoordinatorApp::Impl {
           steps_csv.commit();  // readable while the run goes on
         }
         if (deterministic) {
-          wait_learner_ack(ep, r);
-          min_version = learner.policy_version;
+          min_version = wait_learner_next(ep, r);
         } else if (opt.train && opt.expect_learner && learned()) {
           bound_learner_lag(ep, r);
         } else {

@@ -51,8 +51,9 @@ learner:
   eps_max: 0.99
   eps_decay: 0.1
   weights_every: 50
-  deterministic: true   # rounds wait for the update, the weight push and every agent's exports and
-                        # decision (up to 30 s each): repeatable given the seed, slower under load
+  deterministic: true   # rounds wait for the weight push when one is due (the update overlaps the next
+                        # round) and for every agent's exports and decision (up to 30 s each):
+                        # repeatable given the seed, slower under load
   threads: 1
 dds:
   profile: local        # local | local-udp | network | discovery-server

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "dds/endpoint.hpp"
 #include "learner/dqn.hpp"
@@ -61,13 +62,13 @@ struct LearnerNode::Impl {
     weights_out->write(policy::to_message(trainer->weights(trainer->version())));
   }
 
-  void status(const std::string& text) {
+  void status(const std::string& text, std::optional<uint32_t> version = std::nullopt) {
     Status s;
     s.role = Role::kLearner;
     s.episode = last_episode;
     s.round = last_round;
     s.run = last_run;
-    s.policy_version = trainer->version();
+    s.policy_version = version.value_or(trainer->version());
     s.updates = trainer->updates();
     s.loss = static_cast<float>(last_loss);
     s.rejected = rejected;
@@ -156,6 +157,8 @@ struct LearnerNode::Impl {
     ep.reward += s.mean_reward;
     ep.inside += s.inside;
     ep.epsilon = s.epsilon;
+    const uint32_t next_version = version_after(s);
+    if (cfg.learner.deterministic) status(kLearnerNext, next_version);
     // Train: one update per round (config) once the buffer holds a batch.
     for (uint32_t k = 0; k < cfg.learner.updates_per_round && trainer->ready(); ++k) {
       UpdateStats u = trainer->update();
@@ -175,7 +178,20 @@ struct LearnerNode::Impl {
                     static_cast<unsigned long long>(trainer->updates()), trainer->version());
       log(line);
     }
+    if (trainer->version() != next_version)  // a bug: the coordinator asked the agents for another version
+      log("error: step " + std::to_string(s.episode) + "/" + std::to_string(s.round) + " left weights version " +
+          std::to_string(trainer->version()) + ", announced " + std::to_string(next_version));
     status("ack");
+  }
+
+  // The weights version after training on step s: one more for every push due among this step's
+  // updates (every weights_every updates) and one for the episode end. Sent ahead of the updates.
+  uint32_t version_after(const GraphStep& s) const {
+    uint32_t v = trainer->version();
+    if (trainer->ready())
+      for (uint32_t k = 1; k <= cfg.learner.updates_per_round; ++k)
+        if ((trainer->updates() + k) % cfg.learner.weights_every == 0) ++v;
+    return s.last ? v + 1 : v;
   }
 
   int run() {

@@ -157,4 +157,11 @@ inline constexpr const char* kLinked = "linked";
 // a loaded machine slows the run down rather than changing it. Seconds.
 inline constexpr double kDeterministicWaitS = 30.0;
 
+// Deterministic training, learner side: on taking a graph step, before training on it, the
+// learner sends a Status with this text, the step's (run, episode, round), and as policy_version
+// the version its updates on that step and the episode end will leave. The coordinator starts the
+// next round on it (asking the agents for that version), so the update overlaps the next round
+// and the trajectory is the same as waiting for the "ack" sent after the update.
+inline constexpr const char* kLearnerNext = "next";
+
 }  // namespace firl

@@ -2,7 +2,8 @@
 // and 143 of their own (test_learner_process_learning.cpp, label system, uses 142):
 //   (a) deterministic training is repeatable: two in-process runs with the same seed write the
 //       same train_episodes.csv (wall_s aside), and the same training with 9 agent processes
-//       gives the same episodes (coverage, reward, loss, updates ...) as in-process.
+//       gives the same episodes (coverage, reward, loss, updates ...) as in-process; the
+//       learner's announced weights versions (sent before each step's updates) all held.
 //   (b) resume: the learner SIGKILLed mid-episode 1 and restarted with --resume continues from the
 //       checkpoint of episode 0 (updates counter, log line), train_episodes.csv stays one header
 //       plus well-formed rows, and the resumed episodes equal those of an uninterrupted run.
@@ -60,6 +61,13 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
   const size_t updates = column(ra, "updates"), loss = column(ra, "loss");
   EXPECT_GT(std::stoul(ra[2][updates]), std::stoul(ra[1][updates]));
   EXPECT_GT(std::stod(ra[2][loss]), 0.0);
+  // The learner announced, ahead of every step's updates, the weights version they left (the
+  // coordinator's next round asked the agents for it): it logs an error for any other.
+  for (const Training* t : {&a, &b, &p}) {
+    const std::string log = slurp(t->dir + "/learner.log");
+    EXPECT_EQ(log.find("announced"), std::string::npos) << log;
+    EXPECT_NE(log.find("episode 1:"), std::string::npos) << log;
+  }
   // Round by round, too.
   EXPECT_EQ(slurp(a.dir + "/coordinator/steps.csv"), slurp(b.dir + "/coordinator/steps.csv"));
   EXPECT_EQ(slurp(a.dir + "/coordinator/steps.csv"), slurp(p.dir + "/coordinator/steps.csv"));
