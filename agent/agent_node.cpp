@@ -54,6 +54,8 @@ struct AgentNode::Impl {
   std::unique_ptr<dds::Reader<Control>> control_in;
   std::unique_ptr<dds::Reader<WeightsMsg>> weights_in;
   std::unique_ptr<dds::Reader<Export>> exports_in;
+  uint64_t exports_heard_before = 0;  // by the export readers renew_export_reader() replaced
+  uint32_t export_readers = 1;
   std::unique_ptr<dds::Reader<Perception>> perception_in;
   std::unique_ptr<dds::Writer<Export>> export_out;
   std::unique_ptr<dds::Writer<Decision>> decision_out;
@@ -211,10 +213,7 @@ struct AgentNode::Impl {
     weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
     // Exports: each agent writes in a partition of its own; this one listens to those its radio
     // reaches (scope_exports), or to all.
-    const bool all = cfg.dds.export_scope == config::ExportScope::kAll;
-    exports_in = std::make_unique<dds::Reader<Export>>(*participant, nullptr,
-                                                        [this](Export&& e) { on_export(std::move(e)); }, 100000,
-                                                        all ? dds::kAllExports : dds::kNoExports);
+    exports_in = make_export_reader();
     // Only this agent's perceptions: the coordinator writes each agent's in a partition of its own.
     perception_in = std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000,
                                                               dds::perception_partition(id));
@@ -222,6 +221,26 @@ struct AgentNode::Impl {
     decision_out = std::make_unique<dds::Writer<Decision>>(*participant);
     log(std::string("joined domain ") + std::to_string(participant->domain()) + " (" + participant->describe() + ", " +
         (opt.asynchronous ? "asynchronous" : "synchronous") + ")");
+  }
+
+  std::unique_ptr<dds::Reader<Export>> make_export_reader() {
+    const bool all = cfg.dds.export_scope == config::ExportScope::kAll;
+    return std::make_unique<dds::Reader<Export>>(*participant, nullptr, [this](Export&& e) { on_export(std::move(e)); },
+                                                 100000, all ? dds::kAllExports : dds::kNoExports);
+  }
+
+  // A new export reader (a new DDS endpoint) for every episode after the first. In Fast DDS 2.9 a
+  // writer can come to ignore one reader's acknowledgements; it then sends that reader, several
+  // times a second, a GAP from the stuck sequence number to its newest, and the reader walks it
+  // number by number, so a long run slowed down episode after episode (bench/README.md). A new
+  // reader is a new match with a clean state; it is transient-local, so it still gets each
+  // writer's newest export. Exports already taken in stay in the inbox.
+  void renew_export_reader() {
+    exports_heard_before += exports_in->counters().messages.load();
+    exports_in.reset();  // its listener threads stop before the new reader exists
+    exports_in = make_export_reader();
+    scope.clear();  // radio scope: the next round's scope_exports sets the partitions again
+    ++export_readers;
   }
 
   // Swaps in new weights between rounds; a bad message is logged and the current policy kept.
@@ -359,6 +378,7 @@ struct AgentNode::Impl {
                   early.end());
       take_exports(mine);
     } else if (!episode_started || s.episode != core->episode()) {
+      if (episode_started) renew_export_reader();
       core->start_episode(s.episode, s.seed, s.epsilon);
       episode_started = true;  // `latest` stays: exports carry their episode and round
     }
@@ -515,11 +535,13 @@ struct AgentNode::Impl {
     status_out->wait_acked(1.0);
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
-    char heard[160];
-    std::snprintf(heard, sizeof heard, "; exports heard %.2f per round over %llu rounds (scope %s, %llu changes)",
-                  rounds_run ? double(exports_in->counters().messages.load()) / double(rounds_run) : 0.0,
+    char heard[200];
+    std::snprintf(heard, sizeof heard,
+                  "; exports heard %.2f per round over %llu rounds (scope %s, %llu changes, %u export readers)",
+                  rounds_run ? double(exports_heard_before + exports_in->counters().messages.load()) / double(rounds_run)
+                             : 0.0,
                   static_cast<unsigned long long>(rounds_run), config::to_string(cfg.dds.export_scope).c_str(),
-                  static_cast<unsigned long long>(scope_changes));
+                  static_cast<unsigned long long>(scope_changes), export_readers);
     log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + "; peak RSS " +
         std::to_string(ru.ru_maxrss / 1024) + " MB" + heard);
     return 0;
