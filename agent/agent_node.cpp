@@ -229,7 +229,7 @@ struct AgentNode::Impl {
                                                  100000, all ? dds::kAllExports : dds::kNoExports);
   }
 
-  // A new export reader (a new DDS endpoint) for every episode after the first. In Fast DDS 2.9 a
+  // A new export reader (a new DDS endpoint) for every training episode after the first. In Fast DDS 2.9 a
   // writer can come to ignore one reader's acknowledgements; it then sends that reader, several
   // times a second, a GAP from the stuck sequence number to its newest, and the reader walks it
   // number by number, so a long run slowed down episode after episode (bench/README.md). A new
@@ -378,7 +378,9 @@ struct AgentNode::Impl {
                   early.end());
       take_exports(mine);
     } else if (!episode_started || s.episode != core->episode()) {
-      if (episode_started) renew_export_reader();
+      // Training only: a new subscription needs a moment to match, which the deterministic waits
+      // absorb; an evaluation round 0 (export_deadline_ms) would go without some neighbours.
+      if (episode_started && s.mode == RunMode::kTrain) renew_export_reader();
       core->start_episode(s.episode, s.seed, s.epsilon);
       episode_started = true;  // `latest` stays: exports carry their episode and round
     }
