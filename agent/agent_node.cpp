@@ -28,6 +28,14 @@ using Clock = std::chrono::steady_clock;
 // stalled swarm names the neighbour it waits for long before the wait ends. Seconds.
 constexpr int kStallNoticeS = 5;
 
+// Exports are best-effort (idl/profiles/firl_profiles.xml): a reliable export stream hits a Fast DDS
+// 2.9 defect on long runs (bench/README.md). An agent re-sends its newest export until its next
+// round begins, first after kExportResendMs and then at doubling intervals up to kExportResendMaxMs:
+// a sample lost on the way (a full shared-memory port) costs a neighbour one re-send interval,
+// and a round that ends in time re-sends nothing.
+constexpr int kExportResendMs = 100;
+constexpr int kExportResendMaxMs = 1600;
+
 namespace {
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -54,13 +62,17 @@ struct AgentNode::Impl {
   std::unique_ptr<dds::Reader<Control>> control_in;
   std::unique_ptr<dds::Reader<WeightsMsg>> weights_in;
   std::unique_ptr<dds::Reader<Export>> exports_in;
-  uint64_t exports_heard_before = 0;  // by the export readers renew_export_reader() replaced
-  uint32_t export_readers = 1;
   std::unique_ptr<dds::Reader<Perception>> perception_in;
   std::unique_ptr<dds::Writer<Export>> export_out;
   std::unique_ptr<dds::Writer<Decision>> decision_out;
   std::unique_ptr<dds::Writer<Status>> status_out;
   std::unique_ptr<AgentCore> core;
+
+  // This round's export, re-sent until the next round (kExportResendMs).
+  std::optional<Export> own_export;
+  Clock::time_point resend_at = Clock::time_point::max();
+  int resend_interval_ms = kExportResendMs;
+  uint64_t exports_resent = 0;
 
   bool episode_started = false;
   std::optional<Control> pending_start;   // newest episode start not yet applied
@@ -229,20 +241,6 @@ struct AgentNode::Impl {
                                                  100000, all ? dds::kAllExports : dds::kNoExports);
   }
 
-  // A new export reader (a new DDS endpoint) for every training episode after the first. In Fast DDS 2.9 a
-  // writer can come to ignore one reader's acknowledgements; it then sends that reader, several
-  // times a second, a GAP from the stuck sequence number to its newest, and the reader walks it
-  // number by number, so a long run slowed down episode after episode (bench/README.md). A new
-  // reader is a new match with a clean state; it is transient-local, so it still gets each
-  // writer's newest export. Exports already taken in stay in the inbox.
-  void renew_export_reader() {
-    exports_heard_before += exports_in->counters().messages.load();
-    exports_in.reset();  // its listener threads stop before the new reader exists
-    exports_in = make_export_reader();
-    scope.clear();  // radio scope: the next round's scope_exports sets the partitions again
-    ++export_readers;
-  }
-
   // Swaps in new weights between rounds; a bad message is logged and the current policy kept.
   void install(const policy::Weights& w, const std::string& from) {
     LearnedPolicy* lp = core->learned_policy();
@@ -365,6 +363,7 @@ struct AgentNode::Impl {
       if (current_run != 0) retired.insert(current_run);
       current_run = s.run;
       latest.clear();
+      stop_resending();
       core->drop_held();
       core->start_episode(s.episode, s.seed, s.epsilon);
       episode_started = true;
@@ -378,9 +377,7 @@ struct AgentNode::Impl {
                   early.end());
       take_exports(mine);
     } else if (!episode_started || s.episode != core->episode()) {
-      // Training only: a new subscription needs a moment to match, which the deterministic waits
-      // absorb; an evaluation round 0 (export_deadline_ms) would go without some neighbours.
-      if (episode_started && s.mode == RunMode::kTrain) renew_export_reader();
+      stop_resending();
       core->start_episode(s.episode, s.seed, s.epsilon);
       episode_started = true;  // `latest` stays: exports carry their episode and round
     }
@@ -417,6 +414,26 @@ struct AgentNode::Impl {
     return out;
   }
 
+  void publish_export(Export&& e) {
+    export_out->write(e);
+    if (opt.asynchronous) return;  // a free-running agent writes a fresh one every tick anyway
+    own_export = std::move(e);
+    resend_interval_ms = kExportResendMs;
+    resend_at = Clock::now() + std::chrono::milliseconds(resend_interval_ms);
+  }
+  void stop_resending() {
+    own_export.reset();
+    resend_at = Clock::time_point::max();
+  }
+  // Re-sends this round's export when its interval has passed (then waits twice as long).
+  void resend_export_if_due() {
+    if (!own_export || Clock::now() < resend_at) return;
+    export_out->write(*own_export);
+    ++exports_resent;
+    resend_interval_ms = std::min(2 * resend_interval_ms, kExportResendMaxMs);
+    resend_at = Clock::now() + std::chrono::milliseconds(resend_interval_ms);
+  }
+
   void run_round(const Perception& p) {
     Export e;
     try {
@@ -427,7 +444,7 @@ struct AgentNode::Impl {
     }
     scope_exports(p);
     ++rounds_run;
-    export_out->write(e);
+    publish_export(std::move(e));
     last_round = p.round;
     uint32_t missing = 0;
     if (!opt.asynchronous) {
@@ -466,7 +483,8 @@ struct AgentNode::Impl {
               std::to_string(kStallNoticeS) + " s: " + describe_missing(p));
           notice_at = deadline;
         }
-        signal.wait_until(std::min(deadline, notice_at));
+        signal.wait_until(std::min({deadline, notice_at, resend_at}));
+        resend_export_if_due();
       }
       {
         std::lock_guard<std::mutex> lk(inbox_mu);
@@ -481,7 +499,8 @@ struct AgentNode::Impl {
       bool told = false;
       while (!stopping && core->policy().version() < p.min_policy_version && Clock::now() < wdeadline &&
              !new_run_announced()) {
-        signal.wait_for(std::chrono::milliseconds(50));
+        signal.wait_until(std::min(Clock::now() + std::chrono::milliseconds(50), resend_at));
+        resend_export_if_due();
         pump();
         if (!told && seconds_since(wstart) > kStallNoticeS) {
           told = true;
@@ -507,8 +526,9 @@ struct AgentNode::Impl {
       if (opt.asynchronous) {
         signal.wait_until(next_tick);
       } else {
-        signal.wait_for(std::chrono::milliseconds(200));
+        signal.wait_until(std::min(Clock::now() + std::chrono::milliseconds(200), resend_at));
       }
+      resend_export_if_due();
       pump();
       apply_episode_start();
       heartbeat(false);
@@ -528,6 +548,7 @@ struct AgentNode::Impl {
       }
       Perception p = std::move(*pending);
       pending.reset();
+      stop_resending();
       run_round(p);
     }
     heartbeat(true);
@@ -539,11 +560,12 @@ struct AgentNode::Impl {
     getrusage(RUSAGE_SELF, &ru);
     char heard[200];
     std::snprintf(heard, sizeof heard,
-                  "; exports heard %.2f per round over %llu rounds (scope %s, %llu changes, %u export readers)",
-                  rounds_run ? double(exports_heard_before + exports_in->counters().messages.load()) / double(rounds_run)
+                  "; exports heard %.2f per round over %llu rounds (scope %s, %llu changes, %llu re-sent)",
+                  rounds_run ? double(exports_in->counters().messages.load()) / double(rounds_run)
                              : 0.0,
                   static_cast<unsigned long long>(rounds_run), config::to_string(cfg.dds.export_scope).c_str(),
-                  static_cast<unsigned long long>(scope_changes), export_readers);
+                  static_cast<unsigned long long>(scope_changes),
+                  static_cast<unsigned long long>(exports_resent));
     log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + "; peak RSS " +
         std::to_string(ru.ru_maxrss / 1024) + " MB" + heard);
     return 0;

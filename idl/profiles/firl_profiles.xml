@@ -103,15 +103,17 @@
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
     </data_reader>
     <!-- Exports: each agent writes in a partition of its own, and readers move between partitions
-         as the radio's reach changes. Transient-local keep-last 1: a reader that matches late still
-         gets the sender's newest export, so a round never misses one written just before the match. -->
+         as the radio's reach changes. Best-effort: on long runs a reliable export stream meets a
+         Fast DDS 2.9 defect (a writer stops counting one reader's acknowledgements and sends it
+         ever longer GAPs; bench/README.md). The agent re-sends its export until its next round
+         instead (agent/agent_node.cpp, kExportResendMs), which also reaches a reader that matched
+         late. Transient-local keep-last 1: such a reader is also handed the newest at the match. -->
     <data_writer profile_name="firl/export">
-      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
-      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
+      <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
     </data_writer>
     <data_reader profile_name="firl/export">
-      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
+      <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
     </data_reader>
     <data_writer profile_name="firl/decision">

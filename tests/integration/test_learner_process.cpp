@@ -68,11 +68,11 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
     EXPECT_EQ(log.find("announced"), std::string::npos) << log;
     EXPECT_NE(log.find("episode 1:"), std::string::npos) << log;
   }
-  // Each agent process made a fresh export subscription for episode 1 (agent_node.cpp,
-  // renew_export_reader) and still heard every export: the trajectories above are the same.
+  // Every agent process ended cleanly, telling how many of its best-effort exports it re-sent
+  // (agent_node.cpp, kExportResendMs): a lost one was re-sent, and the trajectories above are the same.
   for (int i = 0; i < p.agents; ++i) {
     const std::string log = slurp(p.dir + "/agent_" + std::to_string(i) + ".log");
-    EXPECT_NE(log.find(", 2 export readers)"), std::string::npos) << log;
+    EXPECT_NE(log.find(" re-sent)"), std::string::npos) << log;
   }
   // Round by round, too.
   EXPECT_EQ(slurp(a.dir + "/coordinator/steps.csv"), slurp(b.dir + "/coordinator/steps.csv"));

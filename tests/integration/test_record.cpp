@@ -194,9 +194,13 @@ TEST_F(Record, FileHoldsTheEpisode) {
   // (the episode starts as soon as the coordinator hears its agents), and agents exit on shutdown
   // without waiting for acknowledgements, so on a loaded host the first or last rounds of a
   // writer may be missing. What is recorded must be whole: per agent, consecutive rounds without
-  // holes or duplicates, and most of the episode.
+  // holes or duplicates, and most of the episode. Exports are best-effort and an agent re-sends
+  // its export while its round lasts (agent_node.cpp): those are recorded too, byte for byte the
+  // first one, and count once.
   for (const char* topic : {"firl/perception", "firl/export", "firl/decision"}) {
     std::map<uint32_t, std::set<uint32_t>> rounds;  // agent -> rounds recorded
+    std::map<std::pair<uint32_t, uint32_t>, std::string> first;  // (agent, round) -> its first export
+    uint64_t resent = 0;
     for (const auto& m : r.messages({topic})) {
       uint32_t agent = 0, round = 0;
       if (std::string(topic) == "firl/perception") {
@@ -207,6 +211,13 @@ TEST_F(Record, FileHoldsTheEpisode) {
         Export e;
         ASSERT_TRUE(recorder::decode(m.data, m.size, e));
         agent = e.agent_id, round = e.round;
+        const std::string bytes(reinterpret_cast<const char*>(m.data), m.size);
+        auto [it, fresh] = first.emplace(std::make_pair(agent, round), bytes);
+        if (!fresh) {
+          EXPECT_EQ(it->second, bytes) << "a re-sent export of agent " << agent << " round " << round << " differs";
+          ++resent;
+          continue;
+        }
       } else {
         Decision d;
         ASSERT_TRUE(recorder::decode(m.data, m.size, d));
@@ -223,8 +234,9 @@ TEST_F(Record, FileHoldsTheEpisode) {
       n += rs.size();
     }
     EXPECT_GE(n, kAgents * kRounds / 2) << topic;
-    std::printf("[figures] %s: %llu of %u recorded\n", topic, static_cast<unsigned long long>(counts.at(topic)),
-                kAgents * kRounds);
+    std::printf("[figures] %s: %llu of %u recorded (%llu of them re-sent)\n", topic,
+                static_cast<unsigned long long>(counts.at(topic)), kAgents * kRounds,
+                static_cast<unsigned long long>(resent));
   }
   EXPECT_GE(counts.at("firl/control"), 1u);  // episode start, end, shutdown (transient local)
   EXPECT_GE(counts.at("firl/status"), kAgents);
