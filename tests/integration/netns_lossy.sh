@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Lossy network: Fast DDS's test transport drops 10 % and 30 % of data messages (inside a network
 # namespace this test creates, with loopback only). A 9-agent evaluation episode must complete
-# and the field must still converge; prints the coverage cost against the lossless run.
+# and the field must still converge; prints the coverage cost against the lossless run. With
+# patient deadlines, 30 % loss must not change the trajectory at all (exports re-sent).
 # Usage: netns_lossy.sh BIN_DIR. Exit 77 (skipped) without root or namespaces.
 set -uo pipefail
 BIN="$1"
@@ -50,5 +51,38 @@ for drop in 10 30; do
   # The field still converges: the swarm still reaches the phenomenon (at least half the lossless coverage).
   awk -v a="${COV[0]}" -v b="${COV[$drop]}" 'BEGIN {exit !(b >= 0.5 * a && a > 0)}' || { echo "FAIL: the swarm did not converge at ${drop}% loss"; rc=1; }
 done
+# Loss must not change what the swarm does when the deadlines leave time for repair: reliable
+# topics are repaired by DDS, best-effort exports by the agents' re-sends (agent_node.cpp). With
+# deadlines of seconds, 30 % loss gives the same trajectory, round by round, as no loss.
+for drop in 0 30; do
+  cat > "$WORK/patient_$drop.yaml" <<YAML
+world: {lattice_rows: 3, lattice_cols: 3, phenomena: [{center: [300, 300]}]}
+episode: {rounds: 40, episodes: 1}
+agent: {policy: field-following, export_deadline_ms: 10000}
+coordinator: {discovery_timeout_s: 60, decision_deadline_ms: 20000}
+dds: {test_drop_percent: $drop}
+YAML
+  export FIRL_DOMAIN=$(( 100 + drop ))
+  PIDS=()
+  for id in $(seq 0 8); do
+    ip netns exec "$NS" "$BIN/firl-agent" --config "$WORK/patient_$drop.yaml" --id "$id" > "$WORK/patient_agent_${drop}_$id.log" 2>&1 &
+    PIDS+=($!)
+  done
+  ip netns exec "$NS" "$BIN/firl-coordinator" --config "$WORK/patient_$drop.yaml" --mode eval --out "$WORK/patient_$drop" \
+    > "$WORK/patient_coordinator_$drop.log" 2>&1
+  crc=$?
+  for p in "${PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done
+  for p in "${PIDS[@]}"; do wait "$p" 2>/dev/null; done
+  [[ $crc -eq 0 ]] || { echo "FAIL: the patient episode did not complete at ${drop}% loss"; tail -n 3 "$WORK/patient_coordinator_$drop.log"; rc=1; }
+done
+resent=$(grep -ho "[0-9]* re-sent)" "$WORK"/patient_agent_30_*.log | awk '{s += $1} END {print s + 0}')
+held=$(awk -F, 'NR == 2 {print $8}' "$WORK/patient_30/episodes.csv" 2>/dev/null)
+echo "patient deadlines at 30% loss: ${held:-?} held decisions, $resent exports re-sent by the agents"
+if cmp -s "$WORK/patient_0/steps.csv" "$WORK/patient_30/steps.csv"; then
+  echo "patient deadlines: 30% loss gives the same 40 rounds as no loss"
+else
+  echo "FAIL: with patient deadlines, 30% loss changed the trajectory"; diff "$WORK/patient_0/steps.csv" "$WORK/patient_30/steps.csv" | head -5; rc=1
+fi
+[[ $resent -gt 0 ]] || { echo "FAIL: at 30% loss no agent re-sent an export (was any lost?)"; rc=1; }
 [[ $rc -eq 0 ]] && echo PASS && rm -rf "$WORK"
 exit $rc
