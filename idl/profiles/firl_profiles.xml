@@ -9,10 +9,13 @@
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
+      <!-- 2 MB: six weights messages of the case study's GNN (325 KB) in flight. Every reader maps
+           the writer's segment, and the pages it touches count in its RSS: with 8 MB an agent
+           reached 42 MB in a full training, 8 MB of it the learner's segment. -->
       <transport_descriptor>
         <transport_id>firl_shm</transport_id>
         <type>SHM</type>
-        <segment_size>8388608</segment_size>
+        <segment_size>2097152</segment_size>
       </transport_descriptor>
       <transport_descriptor>
         <transport_id>firl_udp_loopback</transport_id>
