@@ -122,8 +122,8 @@ struct LearnerNode::Impl {
     fs::rename(tmp, csv_path());
   }
 
-  void save_outputs() {
-    trainer->save_checkpoint(ckpt_path());
+  void save_outputs(bool checkpoint = true) {
+    if (checkpoint) trainer->save_checkpoint(ckpt_path());
     policy::save_safetensors(opt.out_dir + "/policy.safetensors", trainer->weights(trainer->version()));
   }
 
@@ -217,7 +217,14 @@ struct LearnerNode::Impl {
     steps.clear();
     steps_in->take(steps);
     for (const auto& s : steps) handle(s);
-    save_outputs();
+    // The checkpoint stays at the last episode end when this one is unfinished: `--resume` replays
+    // an unfinished episode from round 0, so a checkpoint holding its first rounds' transitions and
+    // updates would make the resumed training differ from an uninterrupted one.
+    const bool unfinished = any_step && !ep.closed;
+    if (unfinished)
+      log("episode " + std::to_string(ep.episode) + " unfinished after " + std::to_string(ep.steps) +
+          " steps: the checkpoint stays at the end of the episode before (a resume plays it again)");
+    save_outputs(!unfinished);
     weights_out->wait_acked(2.0);
     log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + ": " + std::to_string(trainer->updates()) +
         " updates, policy " + opt.out_dir + "/policy.safetensors");

@@ -4,9 +4,10 @@
 //       same train_episodes.csv (wall_s aside), and the same training with 9 agent processes
 //       gives the same episodes (coverage, reward, loss, updates ...) as in-process; the
 //       learner's announced weights versions (sent before each step's updates) all held.
-//   (b) resume: the learner SIGKILLed mid-episode 1 and restarted with --resume continues from the
-//       checkpoint of episode 0 (updates counter, log line), train_episodes.csv stays one header
-//       plus well-formed rows, and the resumed episodes equal those of an uninterrupted run.
+//   (b) resume (domains 143, 144): the learner SIGKILLed, or stopped with SIGTERM, mid-episode 1 and
+//       restarted with --resume continues from the checkpoint of episode 0 (updates counter, log
+//       line), train_episodes.csv stays one header plus well-formed rows, and the resumed episodes
+//       equal those of an uninterrupted run.
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -79,9 +80,21 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
   EXPECT_EQ(slurp(a.dir + "/coordinator/steps.csv"), slurp(p.dir + "/coordinator/steps.csv"));
 }
 
-TEST(LearnerProcess, ResumesFromCheckpointAfterKill) {
-  const std::string dir = run_dir("learner_resume");
-  const Env env = learner_env(143);
+// How the learner is interrupted in episode 1: killed (no last save), or stopped (it saves the
+// policy, and leaves the checkpoint at the end of episode 0 since episode 1 is unfinished).
+struct Interruption {
+  const char* name;
+  int signal;
+  int domain;
+};
+void PrintTo(const Interruption& c, std::ostream* os) { *os << c.name; }
+
+class LearnerResume : public ::testing::TestWithParam<Interruption> {};
+
+TEST_P(LearnerResume, ResumedTrainingEqualsUninterrupted) {
+  const Interruption& how = GetParam();
+  const std::string dir = run_dir(std::string("learner_resume_") + how.name);
+  const Env env = learner_env(how.domain);
   const std::string cfg = config("learner9_resume.yaml");
 
   // The reference: episodes 0..2 without interruption.
@@ -99,9 +112,15 @@ TEST(LearnerProcess, ResumesFromCheckpointAfterKill) {
                               env, run + "/coordinator_1.log");
     ASSERT_TRUE(watch.wait(70s));
     ASSERT_EQ(watch.status(), 0) << slurp(run + "/watch.log") << slurp(run + "/coordinator_1.log");
-    learner.signal(SIGKILL);
-    ASSERT_TRUE(learner.wait(5s));
-    EXPECT_EQ(learner.status(), 128 + SIGKILL);
+    learner.signal(how.signal);
+    ASSERT_TRUE(learner.wait(10s));
+    if (how.signal == SIGKILL) {
+      EXPECT_EQ(learner.status(), 128 + SIGKILL);
+    } else {
+      EXPECT_EQ(learner.status(), 0) << slurp(run + "/learner_1.log");
+      EXPECT_NE(slurp(run + "/learner_1.log").find("episode 1 unfinished"), std::string::npos)
+          << slurp(run + "/learner_1.log");
+    }
     // The coordinator waits for acks that never come: stop it.
     coordinator.stop(5s);
   }
@@ -152,3 +171,7 @@ TEST(LearnerProcess, ResumesFromCheckpointAfterKill) {
   EXPECT_EQ(without_wall(rows), without_wall(read_csv(whole.dir + "/learner/train_episodes.csv")))
       << "resumed:\n" << text << "uninterrupted:\n" << slurp(whole.dir + "/learner/train_episodes.csv");
 }
+
+INSTANTIATE_TEST_SUITE_P(Learner, LearnerResume,
+                         ::testing::Values(Interruption{"killed", SIGKILL, 143}, Interruption{"stopped", SIGTERM, 144}),
+                         [](const ::testing::TestParamInfo<Interruption>& i) { return std::string(i.param.name); });
