@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <random>
 #include <set>
 #include <sstream>
@@ -68,8 +69,16 @@ struct CoordinatorApp::Impl {
   bool episode_started = false;
 
   CsvWriter steps_csv, episodes_csv, trace_csv;
-  const uint64_t run_id = new_run_id();  // this start of the coordinator (see Control::run)
-  std::set<uint32_t> finished;           // --resume: episodes the run folder already holds
+  std::string steps_header, episodes_header, trace_header;
+  // This start of the coordinator (see Control::run); a new one when episodes are played again
+  // for a restarted learner, so that agents and learner tell the two plays apart.
+  uint64_t run_id = new_run_id();
+  std::set<uint32_t> finished;  // episodes the run folder holds (from --resume, and played since)
+  // The learner process this training is fed to (Status.id). A learner with another instance
+  // has been restarted from its checkpoint: while it has taken no step yet its status names the
+  // episode it needs, and the episodes from there on are played again (replay_from).
+  uint32_t learner_instance = 0;
+  std::optional<uint32_t> replay_from;
 
   explicit Impl(Options o) : opt(std::move(o)), cfg(opt.config), model(cfg.world) {}
 
@@ -119,17 +128,16 @@ struct CoordinatorApp::Impl {
     if (!opt.out_dir.empty()) {
       std::filesystem::create_directories(opt.out_dir);
       if (opt.resume) resume_run_folder();
-      std::string header = "episode,round,coverage,inside,mean_reward,held,policy_version";
+      steps_header = "episode,round,coverage,inside,mean_reward,held,policy_version";
       for (size_t z = 0; z < (cfg.world.phenomena.size() >= 2 ? cfg.world.phenomena.size() : 0); ++z)
-        header += ",zone" + std::to_string(z) + "_coverage,zone" + std::to_string(z) + "_inside";
-      open_csv(steps_csv, opt.out_dir + "/steps.csv", header);
-      std::string eh = "episode,steps,coverage_final,coverage_mean,inside_final,inside_mean,reward_mean,held,epsilon,wall_s";
+        steps_header += ",zone" + std::to_string(z) + "_coverage,zone" + std::to_string(z) + "_inside";
+      open_csv(steps_csv, opt.out_dir + "/steps.csv", steps_header);
+      episodes_header = "episode,steps,coverage_final,coverage_mean,inside_final,inside_mean,reward_mean,held,epsilon,wall_s";
       for (size_t z = 0; z < (cfg.world.phenomena.size() >= 2 ? cfg.world.phenomena.size() : 0); ++z)
-        eh += ",zone" + std::to_string(z) + "_coverage_final,zone" + std::to_string(z) + "_inside_final";
-      open_csv(episodes_csv, opt.out_dir + "/episodes.csv", eh);
-      if (opt.trace)
-        open_csv(trace_csv, opt.out_dir + "/trace.csv",
-                 "episode,round,id,x,y,zeta,source,distance,theta_x,theta_y,action,held,reward");
+        episodes_header += ",zone" + std::to_string(z) + "_coverage_final,zone" + std::to_string(z) + "_inside_final";
+      open_csv(episodes_csv, opt.out_dir + "/episodes.csv", episodes_header);
+      trace_header = "episode,round,id,x,y,zeta,source,distance,theta_x,theta_y,action,held,reward";
+      if (opt.trace) open_csv(trace_csv, opt.out_dir + "/trace.csv", trace_header);
     }
   }
 
@@ -160,6 +168,7 @@ struct CoordinatorApp::Impl {
     status_in->take(in);
     for (auto& s : in) {
       if (s.role == Role::kLearner) {
+        if (learner_instance != 0 && s.id != learner_instance) learner_restarted(s);
         learner = s;
         learner_seen = true;
       } else if (s.role == Role::kAgent) {
@@ -170,6 +179,38 @@ struct CoordinatorApp::Impl {
         }
       }
     }
+  }
+
+  void learner_restarted(const Status& s) {
+    learner_instance = s.id;
+    if (s.text == "ready") {
+      replay_from = s.episode;
+      log("a new learner process joined (restarted from its checkpoint?): it needs episode " + std::to_string(s.episode));
+    } else {
+      log("a new learner process joined that has already taken graph steps of episode " + std::to_string(s.episode) +
+          ": training goes on without playing episodes again");
+    }
+  }
+
+  // Episodes from `from` on are no longer done: their rows leave steps.csv, episodes.csv and
+  // trace.csv, and the loop plays them again.
+  void forget_episodes_from(uint32_t from) {
+    finished.erase(finished.lower_bound(from), finished.end());
+    if (opt.out_dir.empty()) return;
+    size_t dropped = 0;
+    struct File {
+      CsvWriter* w;
+      const char* name;
+      const std::string* header;
+    };
+    for (const File& f : {File{&steps_csv, "/steps.csv", &steps_header}, File{&episodes_csv, "/episodes.csv", &episodes_header},
+                          File{&trace_csv, "/trace.csv", &trace_header}}) {
+      if (!f.w->is_open()) continue;
+      f.w->close();
+      dropped += keep_episodes(opt.out_dir + f.name, finished);
+      open_csv(*f.w, opt.out_dir + f.name, *f.header);
+    }
+    log(std::to_string(dropped) + " rows of episode " + std::to_string(from) + " and later removed from the run folder");
   }
 
   // Gives an agent that asked (--id auto) the lowest id nobody alive holds.
@@ -256,7 +297,10 @@ struct CoordinatorApp::Impl {
     log("waiting for the learner's first weights");
     while (!stopping) {
       poll_status();
-      if (learner_seen && learner.policy_version >= 1) break;
+      if (learner_seen && learner.policy_version >= 1) {
+        learner_instance = learner.id;
+        break;
+      }
       if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
         throw std::runtime_error("the learner did not publish weights within " +
                                  std::to_string(cfg.coordinator.learner_timeout_s) + " s (is firl-learner running on domain " +
@@ -335,7 +379,7 @@ struct CoordinatorApp::Impl {
     const uint64_t rounds = cfg.episode.rounds;
     const uint64_t sent = uint64_t(episode) * rounds + round;
     const auto t0 = Clock::now();
-    while (!stopping) {
+    while (!stopping && !replay_from) {
       poll_status();
       // Acknowledgements of graph steps of this run only (a restarted coordinator replays numbers).
       const uint64_t acked = learner_seen && learner.text == "ack" && learner.run == run_id
@@ -352,12 +396,14 @@ struct CoordinatorApp::Impl {
 
   // Deterministic training: wait until the learner has taken (episode, round) and said which
   // weights version training on it leaves (kLearnerNext, sent before the update, or the "ack"
-  // after it); returns that version. The update overlaps the next round.
-  uint32_t wait_learner_next(uint32_t episode, uint32_t round) {
+  // after it); returns that version. The update overlaps the next round. With `done`, wait for
+  // the "ack": the learner has finished with the step (at an episode end: its row and checkpoint
+  // are written, so that a learner restarted after it resumes past this episode).
+  uint32_t wait_learner_next(uint32_t episode, uint32_t round, bool done = false) {
     const auto t0 = Clock::now();
-    while (!stopping) {
+    while (!stopping && !replay_from) {
       poll_status();
-      if (learner_seen && (learner.text == "ack" || learner.text == kLearnerNext) && learner.run == run_id &&
+      if (learner_seen && (learner.text == "ack" || (!done && learner.text == kLearnerNext)) && learner.run == run_id &&
           (learner.episode > episode || (learner.episode == episode && learner.round >= round)))
         return learner.policy_version;
       if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
@@ -398,9 +444,13 @@ struct CoordinatorApp::Impl {
     const size_t zones = cfg.world.phenomena.size() >= 2 ? cfg.world.phenomena.size() : 0;
     uint64_t total_held = 0;
 
+    const bool with_learner = opt.train && opt.expect_learner && learned();
     for (uint32_t k = 0; k < episodes && !stopping; ++k) {
       const uint32_t ep = opt.first_episode + k;
       if (finished.count(ep)) continue;  // --resume: already in the run folder
+      // The learner has finished with an episode's last step before the next episode (in
+      // deterministic training) or the shutdown begins.
+      const bool sync_end = deterministic || (with_learner && k + 1 == episodes);
       const auto ep_t0 = Clock::now();
       world::State state = world::reset(model, cfg.seed, ep);
       const float eps = epsilon_for(ep);
@@ -422,7 +472,8 @@ struct CoordinatorApp::Impl {
       double cov_sum = 0, inside_sum = 0, reward_sum = 0;
       world::Metrics last{};
       uint32_t steps = 0, held_ep = 0;
-      for (uint32_t r = 0; r < rounds && !stopping; ++r) {
+      uint32_t r = 0;
+      for (; r < rounds && !stopping && !replay_from; ++r) {
         // Perceive
         std::vector<Perception> perceptions(n());
         for (uint32_t i = 0; i < n(); ++i) {
@@ -501,9 +552,9 @@ struct CoordinatorApp::Impl {
           o << '\n';
           steps_csv.commit();  // readable while the run goes on
         }
-        if (deterministic) {
-          min_version = wait_learner_next(ep, r);
-        } else if (opt.train && opt.expect_learner && learned()) {
+        if (deterministic || (sync_end && gs.last)) {
+          min_version = wait_learner_next(ep, r, /*done=*/gs.last);
+        } else if (with_learner) {
           bound_learner_lag(ep, r);
         } else {
           poll_status();
@@ -511,7 +562,23 @@ struct CoordinatorApp::Impl {
         nbrs = std::move(res.neighbours);
         if (r % 50 == 0) publish_status(ep, r, "round");
       }
+      if (replay_from && !stopping) {
+        const uint32_t from = std::min(std::max(*replay_from, opt.first_episode), ep);
+        replay_from.reset();
+        if (from < ep)
+          log("episodes " + std::to_string(from) + " to " + std::to_string(ep - 1) + " are played again as well");
+        run_id = new_run_id();
+        char line[160];
+        std::snprintf(line, sizeof line, "episode %u stopped at round %u: playing again from episode %u (run %016llx)", ep,
+                      r, from, static_cast<unsigned long long>(run_id));
+        log(line);
+        forget_episodes_from(from);
+        min_version = learner.policy_version;
+        k = from - opt.first_episode - 1;  // unsigned: the loop's ++k makes it `from - first_episode`
+        continue;
+      }
       total_held += held_ep;
+      finished.insert(ep);
       Control end = start;
       end.kind = ControlKind::kEpisodeEnd;
       control->write(end);

@@ -33,6 +33,12 @@ size_t CsvWriter::open(const std::string& path, const std::string& header) {
   return cut;
 }
 
+void CsvWriter::close() {
+  pending_.str("");
+  if (out_.is_open()) out_.close();
+  out_.clear();
+}
+
 void CsvWriter::commit() {
   const std::string rows = pending_.str();
   pending_.str("");

@@ -26,6 +26,8 @@ class CsvWriter {
   std::ostringstream& row() { return pending_; }
   // Writes the rows gathered since the last commit and flushes. Throws std::runtime_error.
   void commit();
+  // Closes the file (rows not committed are dropped); open() may then be called again.
+  void close();
 
  private:
   std::string path_;

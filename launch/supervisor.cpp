@@ -165,7 +165,8 @@ int Supervisor::run(const std::function<void()>& tick) {
         say("the learner crashed too often: giving up");
         failed = true;
       } else {
-        say("the learner exited (status " + std::to_string(learner->status()) + "); restarting from its checkpoint");
+        say("the learner exited (status " + std::to_string(learner->status()) +
+            "); restarting it from its checkpoint (the coordinator plays the unfinished episode again)");
         learner = std::make_unique<Child>(learner_argv(true), learner_env, log_dir_ + "/learner.log", "learner");
         ++learner_restarts;
         ++restarts_;

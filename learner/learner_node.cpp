@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <random>
 
 #include "dds/endpoint.hpp"
 #include "learner/dqn.hpp"
@@ -47,6 +48,16 @@ struct LearnerNode::Impl {
   Clock::time_point t0 = Clock::now();
   double wall_offset = 0.0;  // wall time of earlier runs (resume)
   Clock::time_point last_heartbeat{};
+  // This process among the learners of a run (Status.id): the coordinator sees a restarted
+  // learner by a new instance, and replays from the episode the new one asks for.
+  const uint32_t instance = new_instance();
+
+  static uint32_t new_instance() {
+    std::random_device rd;
+    uint32_t v = 0;
+    while (v == 0) v = rd();
+    return v;
+  }
 
   explicit Impl(LearnerOptions o) : opt(std::move(o)), cfg(opt.config) {}
 
@@ -65,6 +76,7 @@ struct LearnerNode::Impl {
   void status(const std::string& text, std::optional<uint32_t> version = std::nullopt) {
     Status s;
     s.role = Role::kLearner;
+    s.id = instance;
     s.episode = last_episode;
     s.round = last_round;
     s.run = last_run;
@@ -85,6 +97,13 @@ struct LearnerNode::Impl {
       trainer->load_checkpoint(ckpt_path());
       log("resumed from " + ckpt_path() + ": " + std::to_string(trainer->updates()) + " updates, episode " +
           std::to_string(trainer->episode()) + ", weights version " + std::to_string(trainer->version()));
+      // Until its first step the status names the episode this learner needs next (the one after
+      // its checkpoint), which a running coordinator then plays again from round 0.
+      last_episode = trainer->episode() + 1;
+      // The learner before may have pushed versions past the checkpoint's in the episodes it did
+      // not save; agents take any version other than theirs, and deterministic rounds wait for a
+      // version number, so the numbers go on above all of those.
+      trainer->set_version(trainer->version() + versions_per_checkpoint());
     }
     participant = std::make_unique<dds::Participant>(cfg.dds, "firl-learner", "learner");
     log("joined domain " + std::to_string(participant->domain()) + " (" + participant->describe() + ")");
@@ -182,6 +201,13 @@ struct LearnerNode::Impl {
       log("error: step " + std::to_string(s.episode) + "/" + std::to_string(s.round) + " left weights version " +
           std::to_string(trainer->version()) + ", announced " + std::to_string(next_version));
     status("ack");
+  }
+
+  // At most how many weights versions a learner publishes between two checkpoints.
+  uint32_t versions_per_checkpoint() const {
+    const auto& l = cfg.learner;
+    const uint64_t updates = uint64_t(cfg.episode.rounds) * l.updates_per_round;
+    return static_cast<uint32_t>(l.checkpoint_every * (updates / l.weights_every + 1));
   }
 
   // The weights version after training on step s: one more for every push due among this step's

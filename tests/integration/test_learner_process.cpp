@@ -8,6 +8,10 @@
 //       restarted with --resume continues from the checkpoint of episode 0 (updates counter, log
 //       line), train_episodes.csv stays one header plus well-formed rows, and the resumed episodes
 //       equal those of an uninterrupted run.
+//   (c) learner restart under a running coordinator (domain 145, as `firl launch` restarts a
+//       crashed learner): the learner SIGKILLed mid-episode 1 and started again with --resume;
+//       the coordinator sees the new learner, plays episode 1 again from round 0, and the run
+//       folder ends as the uninterrupted run's (episodes once each, same rows).
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -25,14 +29,16 @@ using namespace std::chrono_literals;
 namespace {
 
 
-// The rows without the wall_s column (the only one that may differ between equal runs).
-Rows without_wall(Rows rows) {
+// The rows without one column.
+Rows without(Rows rows, const char* name) {
   if (rows.empty()) return rows;
-  const size_t w = column(rows, "wall_s");
+  const size_t c = column(rows, name);
   for (auto& r : rows)
-    if (w < r.size()) r.erase(r.begin() + static_cast<long>(w));
+    if (c < r.size()) r.erase(r.begin() + static_cast<long>(c));
   return rows;
 }
+// Without the wall_s column (the only one that may differ between equal runs).
+Rows without_wall(Rows rows) { return without(std::move(rows), "wall_s"); }
 
 
 
@@ -86,6 +92,7 @@ struct Interruption {
   const char* name;
   int signal;
   int domain;
+  bool coordinator_goes_on = false;  // only the learner is started again; the coordinator runs on
 };
 void PrintTo(const Interruption& c, std::ostream* os) { *os << c.name; }
 
@@ -104,6 +111,7 @@ TEST_P(LearnerResume, ResumedTrainingEqualsUninterrupted) {
   // Episodes 0..2 again; the learner dies in the middle of episode 1.
   const std::string run = dir + "/run";
   std::filesystem::create_directories(run);
+  uint64_t ckpt_updates = 0;  // the updates counter of the checkpoint of episode 0
   {
     launch::Child learner({bin("firl-learner"), "--config", cfg, "--out", run + "/learner"}, env, run + "/learner_1.log");
     launch::Child watch({tests_bin("dds_inject"), "wait-learner", "1", "40", "60"}, env, run + "/watch.log");
@@ -121,16 +129,43 @@ TEST_P(LearnerResume, ResumedTrainingEqualsUninterrupted) {
       EXPECT_NE(slurp(run + "/learner_1.log").find("episode 1 unfinished"), std::string::npos)
           << slurp(run + "/learner_1.log");
     }
-    // The coordinator waits for acks that never come: stop it.
-    coordinator.stop(5s);
+    if (!how.coordinator_goes_on) {
+      coordinator.stop(5s);  // it waits for acks that never come
+    } else {
+      // A new learner from the checkpoint; the coordinator plays episode 1 again for it.
+      launch::Child again({bin("firl-learner"), "--config", cfg, "--out", run + "/learner", "--resume"}, env,
+                          run + "/learner_2.log");
+      ASSERT_TRUE(coordinator.wait(120s)) << slurp(run + "/coordinator_1.log");
+      ASSERT_EQ(coordinator.status(), 0) << slurp(run + "/coordinator_1.log") << slurp(run + "/learner_2.log");
+      ASSERT_TRUE(again.wait(30s));
+      ASSERT_EQ(again.status(), 0) << slurp(run + "/learner_2.log");
+      const std::string clog = slurp(run + "/coordinator_1.log");
+      EXPECT_NE(clog.find("it needs episode 1"), std::string::npos) << clog;
+      EXPECT_NE(clog.find("episode 1 stopped at round "), std::string::npos) << clog;
+      EXPECT_NE(clog.find("playing again from episode 1"), std::string::npos) << clog;
+      // The coordinator's files hold each episode once, as the uninterrupted run's do (weights
+      // versions aside: the new learner numbers them on above those of the killed one).
+      EXPECT_EQ(without(read_csv(run + "/coordinator/episodes.csv"), "wall_s"),
+                without(read_csv(whole.dir + "/coordinator/episodes.csv"), "wall_s"))
+          << slurp(run + "/coordinator/episodes.csv");
+      const Rows steps = read_csv(run + "/coordinator/steps.csv");
+      EXPECT_EQ(steps.size(), 1u + 3 * 100) << clog;
+      EXPECT_EQ(without(steps, "policy_version"),
+                without(read_csv(whole.dir + "/coordinator/steps.csv"), "policy_version"));
+      const Rows w = read_csv(whole.dir + "/learner/train_episodes.csv");
+      ASSERT_GE(w.size(), 2u);
+      ckpt_updates = std::stoull(w[1].at(column(w, "updates")));
+    }
   }
   ASSERT_TRUE(std::filesystem::exists(run + "/learner/checkpoints/latest.ckpt"));
-  const Rows before = read_csv(run + "/learner/train_episodes.csv");
-  ASSERT_EQ(before.size(), 2u) << "episode 0 only: " << slurp(run + "/learner/train_episodes.csv");
-  const uint64_t ckpt_updates = std::stoull(before[1].at(column(before, "updates")));
+  if (!how.coordinator_goes_on) {
+    const Rows before = read_csv(run + "/learner/train_episodes.csv");
+    ASSERT_EQ(before.size(), 2u) << "episode 0 only: " << slurp(run + "/learner/train_episodes.csv");
+    ckpt_updates = std::stoull(before[1].at(column(before, "updates")));
+  }
 
   // Restart with --resume; the coordinator continues with episode 1.
-  {
+  if (!how.coordinator_goes_on) {
     launch::Child learner({bin("firl-learner"), "--config", cfg, "--out", run + "/learner", "--resume"}, env,
                           run + "/learner_2.log");
     launch::Child coordinator({bin("firl-coordinator"), "--config", cfg, "--mode", "train", "--inproc", "--out",
@@ -173,5 +208,6 @@ TEST_P(LearnerResume, ResumedTrainingEqualsUninterrupted) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Learner, LearnerResume,
-                         ::testing::Values(Interruption{"killed", SIGKILL, 143}, Interruption{"stopped", SIGTERM, 144}),
+                         ::testing::Values(Interruption{"killed", SIGKILL, 143}, Interruption{"stopped", SIGTERM, 144},
+                                           Interruption{"restarted", SIGKILL, 145, true}),
                          [](const ::testing::TestParamInfo<Interruption>& i) { return std::string(i.param.name); });
