@@ -78,6 +78,7 @@ struct CoordinatorApp::Impl {
   // has been restarted from its checkpoint: while it has taken no step yet its status names the
   // episode it needs, and the episodes from there on are played again (replay_from).
   uint32_t learner_instance = 0;
+  std::set<uint32_t> old_learners;  // instances replaced by a newer one: their late statuses are ignored
   std::optional<uint32_t> replay_from;
 
   explicit Impl(Options o) : opt(std::move(o)), cfg(opt.config), model(cfg.world) {}
@@ -168,7 +169,11 @@ struct CoordinatorApp::Impl {
     status_in->take(in);
     for (auto& s : in) {
       if (s.role == Role::kLearner) {
-        if (learner_instance != 0 && s.id != learner_instance) learner_restarted(s);
+        if (old_learners.count(s.id)) continue;
+        if (learner_instance != 0 && s.id != learner_instance) {
+          old_learners.insert(learner_instance);
+          learner_restarted(s);
+        }
         learner = s;
         learner_seen = true;
       } else if (s.role == Role::kAgent) {

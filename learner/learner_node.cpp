@@ -40,6 +40,7 @@ struct LearnerNode::Impl {
     bool closed = false;  // its last round came (and its row was written)
   } ep;
   uint32_t rejected = 0;
+  uint32_t skipped = 0;  // steps from the middle of an episode, before this learner's first one
   double last_loss = 0.0;
   uint32_t last_episode = 0, last_round = 0;
   uint64_t last_run = 0;
@@ -147,6 +148,15 @@ struct LearnerNode::Impl {
   }
 
   void handle(const GraphStep& s) {
+    // A learner joins at an episode start. Steps from the middle of an episode (this learner was
+    // started, or restarted, while a coordinator ran) are dropped: the coordinator sees this
+    // learner's "ready" status, naming the episode it needs, and plays that episode from round 0.
+    if (!any_step && s.round != 0) {
+      if (skipped++ == 0)
+        log("joined in the middle of episode " + std::to_string(s.episode) + " (round " + std::to_string(s.round) +
+            "): waiting for an episode start");
+      return;
+    }
     try {
       trainer->observe(s);
     } catch (const std::exception& e) {
