@@ -2,9 +2,11 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 #include <thread>
@@ -35,14 +37,19 @@ Child::Child(const std::vector<std::string>& argv, const std::map<std::string, s
     fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     if (fd < 0) throw std::runtime_error("cannot open log file " + log_path + ": " + std::strerror(errno));
   }
+  const pid_t parent = ::getpid();
   pid_t pid = ::fork();
   if (pid < 0) {
     if (fd >= 0) ::close(fd);
     throw std::runtime_error("fork failed for " + argv[0] + ": " + std::strerror(errno));
   }
   if (pid == 0) {
-    // Child: own process group so a terminal's Ctrl-C reaches it only through the parent.
+    // Child: own process group so a terminal's Ctrl-C reaches it only through the parent; and a
+    // SIGTERM when the parent dies (even by SIGKILL), so no swarm is left behind. (The signal
+    // follows the forking thread: children are started from the main thread.)
     ::setpgid(0, 0);
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) ::_exit(128 + SIGTERM);  // the parent died before prctl
     if (fd >= 0) {
       ::dup2(fd, STDOUT_FILENO);
       ::dup2(fd, STDERR_FILENO);
@@ -113,6 +120,17 @@ int Child::stop(std::chrono::duration<double> grace) {
     wait(std::chrono::seconds(5));
   }
   return status_;
+}
+
+void stop_all(const std::vector<Child*>& children, std::chrono::duration<double> grace) {
+  for (Child* c : children) c->signal(SIGTERM);
+  const auto deadline = std::chrono::steady_clock::now() + grace;
+  for (Child* c : children) {
+    const auto left = deadline - std::chrono::steady_clock::now();
+    c->wait(std::max<std::chrono::duration<double>>(left, std::chrono::seconds(0)));
+  }
+  for (Child* c : children) c->signal(SIGKILL);
+  for (Child* c : children) c->wait(std::chrono::seconds(5));
 }
 
 std::string self_dir() {

@@ -47,6 +47,11 @@ class Child {
   std::string name_;
 };
 
+// Stops many children at once: SIGTERM to all, then one shared `grace` for all of them, then
+// SIGKILL to those left. (Child::stop one after another takes up to `grace` per child: minutes
+// for a swarm of hundreds on a loaded machine.)
+void stop_all(const std::vector<Child*>& children, std::chrono::duration<double> grace = std::chrono::seconds(5));
+
 // Directory of the running executable (for finding sibling binaries in <build>/bin).
 std::string self_dir();
 

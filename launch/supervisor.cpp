@@ -1,9 +1,16 @@
 #include "launch/supervisor.hpp"
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
+#include <regex>
+#include <set>
 #include <thread>
 
 #include "launch/process.hpp"
@@ -20,10 +27,46 @@ void say(const std::string& s) {
 }  // namespace
 
 void clean_shared_memory() {
-  // `fastdds shm clean` (fastdds-tools) removes only segments whose owners are gone.
+  // `fastdds shm clean` (fastdds-tools) removes only segments whose owners are gone, not ports.
   if (std::system("command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1") != 0) {
-    // Not installed or nothing to clean: leftovers are harmless for later runs.
+    // Not installed or nothing to clean.
   }
+  remove_stale_shm_ports();
+}
+
+size_t remove_stale_shm_ports(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  // Every file any process of ours maps (others' maps are unreadable, and their files not ours).
+  std::set<std::string> mapped;
+  for (const auto& p : fs::directory_iterator("/proc", ec)) {
+    const std::string name = p.path().filename();
+    if (name.empty() || !std::isdigit(static_cast<unsigned char>(name[0]))) continue;
+    std::ifstream maps(p.path() / "maps");
+    for (std::string line; std::getline(maps, line);) {
+      const size_t at = line.find(dir + "/");
+      if (at == std::string::npos) continue;
+      std::string path = line.substr(at);
+      const size_t del = path.find(" (deleted)");
+      if (del != std::string::npos) path.resize(del);
+      mapped.insert(path);
+    }
+  }
+  // A port's mutex goes only with its port: a live port's users may hold the mutex unmapped
+  // between operations.
+  static const std::regex port(R"((sem\.)?(fastrtps_port\d+)(_mutex)?)");
+  size_t removed = 0;
+  for (const auto& f : fs::directory_iterator(dir, ec)) {
+    const std::string name = f.path().filename();
+    std::smatch m;
+    if (!std::regex_match(name, m, port) || m[1].matched != m[3].matched) continue;
+    const std::string port_file = dir + "/" + m[2].str();
+    if (mapped.count(f.path().string()) || mapped.count(port_file)) continue;
+    struct stat st {};
+    if (::stat(f.path().c_str(), &st) != 0 || st.st_uid != ::geteuid()) continue;
+    if (fs::remove(f.path(), ec)) ++removed;
+  }
+  return removed;
 }
 
 Supervisor::Supervisor(SwarmPlan plan) : plan_(std::move(plan)) {
@@ -33,6 +76,8 @@ Supervisor::Supervisor(SwarmPlan plan) : plan_(std::move(plan)) {
 
 int Supervisor::run(const std::function<void()>& tick) {
   const std::string cfg = plan_.config_file;
+  if (const size_t stale = remove_stale_shm_ports())
+    say("removed " + std::to_string(stale) + " stale Fast DDS shared-memory port files from /dev/shm");
   // With DDS-Security, a child's identity: `--identity NAME` on its command line.
   auto identity = [&](std::vector<std::string> a, const std::string& name) {
     if (plan_.security) {
@@ -189,8 +234,10 @@ int Supervisor::run(const std::function<void()>& tick) {
       failed = true;
     }
   }
+  std::vector<Child*> left;
   for (auto& s : agents)
-    if (s.child) s.child->stop(std::chrono::seconds(5));
+    if (s.child) left.push_back(s.child.get());
+  stop_all(left, std::chrono::seconds(5));
   if (recorder) {
     recorder->stop(std::chrono::seconds(10));  // SIGTERM: it closes the file with its summary
     say("recording: " + plan_.record_file + " (see " + log_dir_ + "/record.log)");

@@ -56,4 +56,11 @@ class Supervisor {
 // Removes Fast DDS shared-memory files no live process uses (left by SIGKILLed children).
 void clean_shared_memory();
 
+// Removes, from `dir` (/dev/shm), Fast DDS shared-memory port files (`fastrtps_portN`) and their
+// mutexes (`sem.fastrtps_portN_mutex`) that this user owns and no process maps (/proc/*/maps).
+// `fastdds shm clean` leaves them; a port whose mutex a SIGKILLed process held stays locked, and
+// the next process of the same domain and participant index that opens it dies after a timeout
+// ("Interprocess mutex timeout when locking", seen at N = 100 and 200). Returns the files removed.
+size_t remove_stale_shm_ports(const std::string& dir = "/dev/shm");
+
 }  // namespace firl::launch

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -119,12 +120,32 @@ TEST(Launch, KilledCoordinatorIsRestartedAndResumes) {
   EXPECT_EQ(eps[2][0], "1");
 }
 
-TEST(Launch, SigintStopsEveryChild) {
-  const std::string dir = run_dir("launch_sigint");
+// Alive and not a zombie (a child whose parent died may wait to be reaped by init).
+bool alive(pid_t p) {
+  if (::kill(p, 0) != 0) return false;
+  std::ifstream st("/proc/" + std::to_string(p) + "/stat");
+  std::string pid, comm, state;
+  st >> pid >> comm >> state;
+  return state != "Z";
+}
+
+// How `firl launch` is stopped: SIGINT (its handler stops every child), or SIGKILL (no handler
+// runs: each child gets SIGTERM from the kernel when its parent dies, PR_SET_PDEATHSIG).
+struct Stop {
+  const char* name;
+  int signal;
+  const char* domain;
+};
+void PrintTo(const Stop& s, std::ostream* os) { *os << s.name; }
+class LaunchStopped : public ::testing::TestWithParam<Stop> {};
+
+TEST_P(LaunchStopped, LeavesNoChild) {
+  const Stop& how = GetParam();
+  const std::string dir = run_dir(std::string("launch_") + how.name);
   const std::string cfg = write_config(
       dir, "world: {lattice_rows: 2, lattice_cols: 2}\nepisode: {rounds: 100000, episodes: 1}\n"
            "agent: {policy: field-following}\nlaunch: {mode: eval, out: " + dir + "/run}\n");
-  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "122"}}, dir + "/firl.log");
+  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", how.domain}}, dir + "/firl.log");
   std::set<pid_t> kids;
   ASSERT_TRUE(eventually(
       [&] {
@@ -133,11 +154,22 @@ TEST(Launch, SigintStopsEveryChild) {
       },
       std::chrono::seconds(60)))
       << slurp(dir + "/firl.log");
-  firl.signal(SIGINT);
+  firl.signal(how.signal);
   ASSERT_TRUE(firl.wait(std::chrono::seconds(30))) << slurp(dir + "/firl.log");
   EXPECT_NE(firl.status(), 0);  // interrupted: not a success
-  for (pid_t p : kids) EXPECT_NE(::kill(p, 0), 0) << "child " << p << " still alive: " << cmdline(p);
+  // After SIGINT firl has waited for its children: none is left when it returns. After SIGKILL
+  // they get their SIGTERM and end on their own.
+  if (how.signal == SIGKILL)
+    EXPECT_TRUE(eventually([&] { return std::none_of(kids.begin(), kids.end(), alive); }, std::chrono::seconds(30)));
+  for (pid_t p : kids) {
+    EXPECT_FALSE(alive(p)) << "child " << p << " still alive: " << cmdline(p);
+    if (alive(p)) ::kill(p, SIGKILL);  // this test's own processes, by pid
+  }
 }
+
+INSTANTIATE_TEST_SUITE_P(Launch, LaunchStopped,
+                         ::testing::Values(Stop{"sigint", SIGINT, "122"}, Stop{"sigkill", SIGKILL, "124"}),
+                         [](const ::testing::TestParamInfo<Stop>& i) { return std::string(i.param.name); });
 
 TEST(Launch, BadCommandLinesNameTheArgument) {
   const std::string dir = run_dir("launch_cli");
