@@ -159,8 +159,9 @@ TEST_P(LaunchStopped, LeavesNoChild) {
   EXPECT_NE(firl.status(), 0);  // interrupted: not a success
   // After SIGINT firl has waited for its children: none is left when it returns. After SIGKILL
   // they get their SIGTERM and end on their own.
-  if (how.signal == SIGKILL)
+  if (how.signal == SIGKILL) {
     EXPECT_TRUE(eventually([&] { return std::none_of(kids.begin(), kids.end(), alive); }, std::chrono::seconds(30)));
+  }
   for (pid_t p : kids) {
     EXPECT_FALSE(alive(p)) << "child " << p << " still alive: " << cmdline(p);
     if (alive(p)) ::kill(p, SIGKILL);  // this test's own processes, by pid
