@@ -453,9 +453,11 @@ struct CoordinatorApp::Impl {
     for (uint32_t k = 0; k < episodes && !stopping; ++k) {
       const uint32_t ep = opt.first_episode + k;
       if (finished.count(ep)) continue;  // --resume: already in the run folder
-      // The learner has finished with an episode's last step before the next episode (in
-      // deterministic training) or the shutdown begins.
-      const bool sync_end = deterministic || (with_learner && k + 1 == episodes);
+      // The learner has finished with the last step (its row and checkpoint are written) before
+      // the shutdown. Between episodes its save overlaps the next episode's start: a learner that
+      // dies before its checkpoint asks for this episode, and it is played again (with the ones
+      // after it).
+      const bool sync_end = with_learner && k + 1 == episodes;
       const auto ep_t0 = Clock::now();
       world::State state = world::reset(model, cfg.seed, ep);
       const float eps = epsilon_for(ep);
