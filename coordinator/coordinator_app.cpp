@@ -560,7 +560,7 @@ struct CoordinatorApp::Impl {
           steps_csv.commit();  // readable while the run goes on
         }
         if (deterministic || (sync_end && gs.last)) {
-          min_version = wait_learner_next(ep, r, /*done=*/gs.last);
+          min_version = wait_learner_next(ep, r, /*done=*/sync_end && gs.last);
         } else if (with_learner) {
           bound_learner_lag(ep, r);
         } else {

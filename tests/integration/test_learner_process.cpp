@@ -145,8 +145,8 @@ TEST_P(LearnerResume, ResumedTrainingEqualsUninterrupted) {
       EXPECT_NE(clog.find("playing again from episode 1"), std::string::npos) << clog;
       // The coordinator's files hold each episode once, as the uninterrupted run's do (weights
       // versions aside: the new learner numbers them on above those of the killed one).
-      EXPECT_EQ(without(read_csv(run + "/coordinator/episodes.csv"), "wall_s"),
-                without(read_csv(whole.dir + "/coordinator/episodes.csv"), "wall_s"))
+      EXPECT_EQ(without_wall(read_csv(run + "/coordinator/episodes.csv")),
+                without_wall(read_csv(whole.dir + "/coordinator/episodes.csv")))
           << slurp(run + "/coordinator/episodes.csv");
       const Rows steps = read_csv(run + "/coordinator/steps.csv");
       EXPECT_EQ(steps.size(), 1u + 3 * 100) << clog;
