@@ -63,6 +63,8 @@ struct CoordinatorApp::Impl {
   std::map<uint32_t, std::pair<Status, Clock::time_point>> agents;  // by id
   std::map<std::string, uint32_t> assigned;                          // id request token -> id
   bool learner_seen = false;
+  bool recorder_ready = false;    // a recorder said kRecorderReady (--wait-recorder)
+  std::string recorder_text;      // the last recorder status heard, for the timeout's message
   Status learner;
   uint32_t inproc_version = 0;
   Control current_start;
@@ -176,6 +178,11 @@ struct CoordinatorApp::Impl {
         }
         learner = s;
         learner_seen = true;
+      } else if (s.role == Role::kTool) {
+        if (s.text.rfind("recorder ", 0) == 0) {
+          recorder_ready = recorder_ready || s.text == kRecorderReady;
+          recorder_text = s.text;
+        }
       } else if (s.role == Role::kAgent) {
         if (s.text.rfind("id-request ", 0) == 0) {
           assign_id(s.text.substr(11));
@@ -275,18 +282,24 @@ struct CoordinatorApp::Impl {
       poll_status();
       // Present, and listening on both sides: round 0's perceptions must not go out before every
       // agent has matched this coordinator's endpoints (its view of the match can come first).
-      if (agents.size() >= n() && unlinked_agents().empty() && link->ready()) break;
+      const bool swarm_ready = agents.size() >= n() && unlinked_agents().empty() && link->ready();
+      if (swarm_ready && (!opt.wait_recorder || recorder_ready)) break;
       if (seconds_since(t0) > cfg.coordinator.discovery_timeout_s)
-        throw std::runtime_error("agents did not appear within " + std::to_string(cfg.coordinator.discovery_timeout_s) +
-                                 " s (coordinator.discovery_timeout_s): " +
-                                 (agents.size() < n()            ? missing_agents()
-                                  : !unlinked_agents().empty() ? "all report status, but agents " + unlinked_agents() +
-                                                                     " have not matched this coordinator's endpoints"
-                                                               : "all report status, but " + link->describe_unready()) +
-                                 security_hint());
+        throw std::runtime_error(
+            "agents did not appear within " + std::to_string(cfg.coordinator.discovery_timeout_s) +
+            " s (coordinator.discovery_timeout_s): " +
+            (agents.size() < n()            ? missing_agents()
+             : !unlinked_agents().empty() ? "all report status, but agents " + unlinked_agents() +
+                                                " have not matched this coordinator's endpoints"
+             : !link->ready()              ? "all report status, but " + link->describe_unready()
+             : recorder_text.empty()       ? "all are linked, but no recorder reports (--wait-recorder)"
+                                           : "all are linked, but the recorder says '" + recorder_text + "'") +
+            security_hint());
       signal.wait_for(std::chrono::milliseconds(100));
     }
-    if (!stopping) log("all " + std::to_string(n()) + " agents present after " + std::to_string(seconds_since(t0)) + " s");
+    if (!stopping)
+      log("all " + std::to_string(n()) + " agents present" + (opt.wait_recorder ? ", and the recorder ready," : "") +
+          " after " + std::to_string(seconds_since(t0)) + " s");
   }
 
   // Appended to every error about a peer that did not answer over DDS.

@@ -23,6 +23,7 @@ struct Options {
   bool quiet = false;               // no per-episode progress lines
   bool trace = false;               // write trace.csv: every agent's position, field and action per round
   bool resume = false;              // continue out_dir: play only episodes its episodes.csv lacks
+  bool wait_recorder = false;       // agent processes: round 0 waits for a recorder's kRecorderReady
 };
 
 class CoordinatorApp {

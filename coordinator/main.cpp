@@ -39,6 +39,10 @@ int main(int argc, char** argv) {
                "continue the run in --out (after a crash): play only the episodes its episodes.csv does not hold; "
                "rows of an unfinished episode leave steps.csv and trace.csv")
       ->needs(out_opt);
+  bool wait_recorder = false;
+  cli.add_flag("--wait-recorder", wait_recorder,
+               "with agent processes: start round 0 only once a recorder (firl record --config) has matched "
+               "every agent's writers, so the recording holds the whole run");
   cli.add_option("--identity", identity, "DDS-Security identity (default: coordinator)");
   CLI11_PARSE(cli, argc, argv);
 
@@ -70,6 +74,7 @@ int main(int argc, char** argv) {
     opt.quiet = quiet;
     opt.trace = trace;
     opt.resume = resume;
+    opt.wait_recorder = wait_recorder;
     if (!opt.train && opt.config.agent.policy == firl::config::PolicyKind::kLearned && policy_file.empty())
       throw std::runtime_error("--mode eval with agent.policy learned needs --policy FILE "
                                "(or --agent-policy field-following)");

@@ -107,14 +107,13 @@ int Supervisor::run(const std::function<void()>& tick) {
   std::map<std::string, std::string> learner_env = plan_.env;
   if (!learner_env.count("OPENBLAS_NUM_THREADS")) learner_env["OPENBLAS_NUM_THREADS"] = "2";  // fastest here (bench/)
 
-  // A recorder first (if asked), so it hears the whole run; then the learner (it publishes the
-  // initial weights), the agents, and the coordinator.
+  // A recorder first (if asked), so it hears the whole run (the coordinator waits for it, below);
+  // then the learner (it publishes the initial weights), the agents, and the coordinator.
   std::unique_ptr<Child> recorder;
   if (!plan_.record_file.empty()) {
     recorder = std::make_unique<Child>(
         identity({plan_.bin_dir + "/firl", "record", "--config", cfg, "--out", plan_.record_file}, "recorder"),
         plan_.env, log_dir_ + "/record.log", "recorder");
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
   std::unique_ptr<Child> learner;
   uint32_t learner_restarts = 0;
@@ -133,6 +132,10 @@ int Supervisor::run(const std::function<void()>& tick) {
   std::vector<std::string> ca = {plan_.bin_dir + "/firl-coordinator", "--config", cfg, "--mode",
                                  plan_.train ? "train" : "eval", "--out", plan_.out_dir};
   if (!plan_.agent_processes) ca.push_back("--inproc");
+  // The recording starts at round 0: the coordinator waits for the recorder to match every writer.
+  // Not under DDS-Security, where Fast DDS 2.9 sometimes leaves a pair of participants unmatched
+  // (docs/deploy.md, "Known limits"): there a recorder that missed an agent must not stop the run.
+  if (recorder && plan_.agent_processes && !plan_.security) ca.push_back("--wait-recorder");
   if (!plan_.policy.empty()) {
     ca.push_back("--policy");
     ca.push_back(plan_.policy);

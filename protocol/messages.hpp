@@ -151,6 +151,12 @@ struct Status {
 
 inline constexpr const char* kLinked = "linked";
 
+// A recorder's Status (role kTool) text once it has matched every writer of round 0: the
+// coordinator's and each agent's of the swarm in its config. A coordinator started with
+// --wait-recorder starts round 0 only after it (so the recording holds the whole run); until
+// then the recorder's text says which writers it still waits for.
+inline constexpr const char* kRecorderReady = "recorder ready";
+
 // Deterministic training (Perception::min_policy_version > 0) trades speed for repeatability: an
 // agent waits this long for its neighbours' exports and for the weights asked for (instead of
 // agent.export_deadline_ms), and the coordinator this long beyond its decision deadline, so that

@@ -80,7 +80,7 @@ const TopicType* find_topic_type(const std::string& topic) {
 // ---- RawReader ----
 
 RawReader::RawReader(firl::dds::Participant& p, const TopicType& type, const std::string& partition, Callback cb)
-    : participant_(p), codec_(type.make()), callback_(std::move(cb)) {
+    : participant_(p), own_(p.get()->guid().guidPrefix), codec_(type.make()), callback_(std::move(cb)) {
   fdds::Topic* topic = p.topic(type.topic, type.make());
   subscriber_ = p.subscriber();
   if (!partition.empty()) subscriber_ = own_subscriber_ = p.create_partition_subscriber(partition, type.topic);
@@ -103,7 +103,7 @@ void RawReader::on_data_available(fdds::DataReader* reader) {
   void* sample = codec_->createData();
   fdds::SampleInfo info;
   while (reader->take_next_sample(sample, &info) == ReturnCode_t::RETCODE_OK) {
-    if (!info.valid_data) continue;
+    if (!info.valid_data || info.sample_identity.writer_guid().guidPrefix == own_) continue;
     // Serialize again into CDR: a fresh payload (zero-filled, so padding bytes are zero).
     eprosima::fastrtps::rtps::SerializedPayload_t payload(codec_->getSerializedSizeProvider(sample)());
     if (!codec_->serialize(sample, &payload)) {

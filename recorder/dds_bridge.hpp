@@ -44,7 +44,8 @@ const std::string& firl_idl_text();
 
 // A reader of one topic that hands each sample over as CDR bytes with its source timestamp.
 // QoS: the reader profile named after the topic. `partition`: "" for the default partition,
-// else a subscriber of its own in that partition (wildcards allowed, e.g. "*").
+// else a subscriber of its own in that partition (wildcards allowed, e.g. "*"). Samples written by
+// the participant's own writers are skipped: a recorder records the swarm, not its own status.
 class RawReader : public eprosima::fastdds::dds::DataReaderListener {
  public:
   // Called on a DDS thread: (CDR bytes, size, source timestamp in ns since the epoch).
@@ -69,6 +70,7 @@ class RawReader : public eprosima::fastdds::dds::DataReaderListener {
 
  private:
   firl::dds::Participant& participant_;
+  eprosima::fastrtps::rtps::GuidPrefix_t own_;  // the participant's
   std::unique_ptr<eprosima::fastdds::dds::TopicDataType> codec_;  // our own copy for (de)serializing
   Callback callback_;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

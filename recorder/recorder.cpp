@@ -5,9 +5,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <random>
 #include <stdexcept>
 
+#include "dds/endpoint.hpp"
 #include "dds/participant.hpp"
+#include "dds/topics.hpp"
+#include "protocol/messages.hpp"
 #include "recorder/dds_bridge.hpp"
 
 namespace firl::recorder {
@@ -16,6 +20,21 @@ namespace {
 uint64_t wall_ns() {
   return static_cast<uint64_t>(
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
+
+// Remote writers a recorder of `topic` must have matched before round 0 of a swarm of `agents`
+// agent processes (the coordinator's writers and each agent's); 0: none awaited.
+int writers_before_round_zero(const std::string& topic, uint32_t agents) {
+  if (topic == "firl/perception" || topic == "firl/export" || topic == "firl/decision") return static_cast<int>(agents);
+  if (topic == "firl/graph_step" || topic == "firl/control") return 1;
+  return 0;
+}
+
+uint32_t new_instance() {
+  std::random_device rd;
+  uint32_t v = 0;
+  while (v == 0) v = rd();
+  return v;
 }
 }  // namespace
 
@@ -111,9 +130,42 @@ int Recorder::run() {
       std::fflush(stderr);
     }
   };
+  // Readiness, for a coordinator started with --wait-recorder: a Status (role tool) every 500 ms
+  // that says kRecorderReady once this recorder has matched every writer of round 0 (the
+  // coordinator's and each of config.world's agents'), else what it still waits for. The
+  // recorder's own samples are not recorded (RawReader skips its participant's).
+  std::unique_ptr<dds::Writer<Status>> status_out;
+  try {
+    status_out = std::make_unique<dds::Writer<Status>>(participant);
+  } catch (const dds::DdsError& e) {  // e.g. a DDS-Security grant without it: record all the same
+    std::fprintf(stderr, "firl record: note: cannot publish its status (%s); a coordinator started with "
+                 "--wait-recorder will not start\n", e.what());
+  }
+  const uint32_t instance = new_instance();
+  const uint32_t agents = opt_.config.world.num_agents();
+  Clock::time_point last_status{};
+  std::string last_ready_text;
+  auto announce = [&](Clock::time_point now) {
+    std::string waiting;
+    for (size_t i = 0; i < types.size(); ++i) {
+      const int want = writers_before_round_zero(types[i]->topic, agents), have = readers[i]->matched();
+      if (have < want)
+        waiting += " " + types[i]->topic.substr(5) + " " + std::to_string(have) + "/" + std::to_string(want);
+    }
+    const std::string text = waiting.empty() ? std::string(kRecorderReady) : "recorder waiting for writers:" + waiting;
+    if (!status_out || (text == last_ready_text && now - last_status < std::chrono::milliseconds(500))) return;
+    Status s;
+    s.role = Role::kTool;
+    s.id = instance;
+    s.text = text;
+    status_out->write(s);
+    last_status = now;
+    last_ready_text = text;
+  };
   // Until stopped or the duration is over: write what arrives, close chunks that got old.
   while (!stopping_) {
     report_matched();
+    announce(Clock::now());
     {
       std::unique_lock<std::mutex> lk(mu_);
       cv_.wait_for(lk, std::chrono::milliseconds(50), [&] { return stopping_.load(); });

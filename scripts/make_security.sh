@@ -20,7 +20,7 @@
 # (AES-GCM). Grants: only the learner publishes weights; agents publish decisions, status and
 # exports (in their own partition firl/export/<id> only) and read their own perception partition
 # firl/agent/<id> and every export partition; the coordinator publishes perceptions
-# (firl/agent/*), control and graph steps; recorder and viewer only subscribe.
+# (firl/agent/*), control and graph steps; recorder and viewer subscribe (the recorder publishes status).
 set -euo pipefail
 
 force=0
@@ -151,10 +151,11 @@ agent_grant() {  # agent_grant NAME EXPORT_PARTITION PERCEPTION_PARTITION
     "$(allow subscribe "" control weights)" "$(allow subscribe 'firl/export/*' export)" \
     "$(allow subscribe "$3" perception)"
 }
-# Recorder and viewer read everything, the partitioned topics through any partition.
-reader_grant() {  # reader_grant NAME
+# Recorder and viewer read everything, the partitioned topics through any partition; the
+# recorder also publishes its status (whether it has matched every writer: --wait-recorder).
+reader_grant() {  # reader_grant NAME [EXTRA_RULE]
   grant "$1" "$(allow subscribe "" control decision graph_step weights status)" \
-    "$(allow subscribe '*' perception export)"
+    "$(allow subscribe '*' perception export)" ${2:+"$2"}
 }
 # Every grant goes to its identity's own permissions document (what that process presents in
 # the authentication handshake: one grant, not the whole swarm's) and to permissions.xml (all).
@@ -164,7 +165,7 @@ mkdir -p "$work/grants"
     "$(allow subscribe "" status decision weights)" "$(allow subscribe 'firl/export/*' export)" \
     > "$work/grants/coordinator"
   grant learner "$(allow publish "" weights status)" "$(allow subscribe "" graph_step control)" > "$work/grants/learner"
-  reader_grant recorder > "$work/grants/recorder"
+  reader_grant recorder "$(allow publish "" status)" > "$work/grants/recorder"
   reader_grant viewer > "$work/grants/viewer"
   agent_grant agent 'firl/export/*' 'firl/agent/*' > "$work/grants/agent"
   for ((i = 0; i < n; ++i)); do agent_grant "agent-$i" "firl/export/$i" "firl/agent/$i" > "$work/grants/agent-$i"; done

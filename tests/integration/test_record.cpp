@@ -100,6 +100,14 @@ int rounds_compared(const std::string& log) {
   return std::atoi(log.substr(start, at - start).c_str());
 }
 
+// N of "N with inputs missing" in rederive's summary line; -1 when absent.
+int rounds_missing_inputs(const std::string& log) {
+  const size_t at = log.find(" with inputs missing");
+  if (at == std::string::npos) return -1;
+  const size_t start = log.rfind(' ', at - 1) + 1;
+  return std::atoi(log.substr(start, at - start).c_str());
+}
+
 // Seconds in replay's summary line ("... pass, 0.361 s"); -1 when absent.
 double replay_seconds(const std::string& log) {
   const size_t line = log.find("firl replay: published");
@@ -142,12 +150,11 @@ class Record : public ::testing::Test {
     launch::Child rec({tool(), "record", "--out", file_, "--config", yaml_}, env, rlog, "recorder");
     if (!eventually([&] { return slurp(rlog).find("matched writers:") != std::string::npos; }, std::chrono::seconds(20)))
       return;
-    // The coordinator first: it waits for its agents, so the recorder hears its perception and
-    // control writers before the episode starts. The agents then join; the episode starts as soon
-    // as the coordinator hears them, so on a loaded host the recorder may hear an agent's writers
-    // a few rounds late (see FileHoldsTheEpisode).
+    // The coordinator first, then the agents. The coordinator starts round 0 once its agents are
+    // linked and the recorder says it has matched every writer (--wait-recorder): without that,
+    // over UDP the recorder sometimes matched an agent's writers only after the 20 rounds.
     launch::Child coordinator({bin("firl-coordinator"), "--config", yaml_, "--mode", "eval", "--agent-policy",
-                               "field-following", "--episodes", "1", "--out", dir_ + "/out"},
+                               "field-following", "--episodes", "1", "--out", dir_ + "/out", "--wait-recorder"},
                               env, dir_ + "/coordinator.log", "coordinator");
     const bool heard = eventually(
         [&] {
@@ -190,13 +197,12 @@ TEST_F(Record, FileHoldsTheEpisode) {
   const McapReader r = McapReader::open(file_);  // strict: every CRC and index checked
   ASSERT_TRUE(r.complete());
   const auto counts = r.counts();
-  // Volatile round traffic: a writer's first samples may precede the recorder's discovery of it
-  // (the episode starts as soon as the coordinator hears its agents), and agents exit on shutdown
-  // without waiting for acknowledgements, so on a loaded host the first or last rounds of a
-  // writer may be missing. What is recorded must be whole: per agent, consecutive rounds without
-  // holes or duplicates, and most of the episode. Exports are best-effort and an agent re-sends
-  // its export while its round lasts (agent_node.cpp): those are recorded too, byte for byte the
-  // first one, and count once.
+  // Every writer was matched before round 0 (--wait-recorder), so every agent is in every topic
+  // from round 0 on. Agents exit on shutdown without waiting for acknowledgements, so on a loaded
+  // host the last rounds of a writer may be missing. What is recorded must be whole: per agent,
+  // consecutive rounds without holes or duplicates, and most of the episode. Exports are
+  // best-effort and an agent re-sends its export while its round lasts (agent_node.cpp): those are
+  // recorded too, byte for byte the first one, and count once.
   for (const char* topic : {"firl/perception", "firl/export", "firl/decision"}) {
     std::map<uint32_t, std::set<uint32_t>> rounds;  // agent -> rounds recorded
     std::map<std::pair<uint32_t, uint32_t>, std::string> first;  // (agent, round) -> its first export
@@ -227,9 +233,10 @@ TEST_F(Record, FileHoldsTheEpisode) {
       EXPECT_LT(round, kRounds) << topic;
       EXPECT_TRUE(rounds[agent].insert(round).second) << topic << ": duplicate of agent " << agent << " round " << round;
     }
-    EXPECT_GE(rounds.size(), kAgents - 1) << topic;
+    EXPECT_EQ(rounds.size(), kAgents) << topic;
     uint64_t n = 0;
     for (const auto& [agent, rs] : rounds) {
+      EXPECT_EQ(*rs.begin(), 0u) << topic << " agent " << agent << ": round 0 missing";
       EXPECT_EQ(*rs.rbegin() - *rs.begin() + 1, rs.size()) << topic << " agent " << agent << ": rounds missing in the middle";
       n += rs.size();
     }
@@ -305,7 +312,10 @@ TEST_F(Record, IndependentReaderAgrees) {
 TEST_F(Record, RederivedDecisionsMatch) {
   const std::string log = dir_ + "/rederive.log";
   EXPECT_EQ(run({tool(), "rederive", file_, "--agent", "4", "--config", yaml_}, {}, log), 0) << slurp(log);
-  EXPECT_GE(rounds_compared(slurp(log)), static_cast<int>(kRounds / 2)) << slurp(log);
+  // Rounds with every input in the recording (the agent's perception and its neighbours' exports).
+  EXPECT_GE(rounds_compared(slurp(log)) - rounds_missing_inputs(slurp(log)), static_cast<int>(kRounds / 2))
+      << slurp(log);
+  EXPECT_GE(rounds_missing_inputs(slurp(log)), 0) << slurp(log);
   EXPECT_NE(slurp(log).find(" compared, 0 divergent"), std::string::npos) << slurp(log);
   const std::string log0 = dir_ + "/rederive0.log";
   EXPECT_EQ(run({tool(), "rederive", file_, "--agent", "0", "--config", yaml_}, {}, log0), 0) << slurp(log0);
@@ -383,4 +393,69 @@ TEST_F(Record, KilledRecorderLeavesReadableChunks) {
   if (json.empty()) return;
   EXPECT_EQ(json_after(json, "messages"), std::to_string(r.message_count())) << json;
   EXPECT_EQ(json_after(json, "done"), "false") << json;
+}
+
+// --wait-recorder holds round 0 until a recorder has matched every writer: the coordinator and
+// 4 agents wait while no recorder runs; once one starts, the episode runs and the recording
+// holds every agent's export and decision of round 0. Without the gate the episode would be
+// over before the recorder starts.
+TEST(RecorderGate, RoundZeroWaitsForTheRecorder) {
+  const std::string dir = run_dir("record_gate");
+  const std::string yaml = dir + "/swarm.yaml", file = dir + "/gate.mcap";
+  std::ofstream(yaml) << "world:\n  lattice_rows: 2\n  lattice_cols: 2\nepisode:\n  rounds: 5\n  episodes: 1\n"
+                         "agent:\n  policy: field-following\n";
+  const auto env = env_for(167);
+  launch::Child coordinator({bin("firl-coordinator"), "--config", yaml, "--mode", "eval", "--episodes", "1", "--out",
+                             dir + "/out", "--wait-recorder"},
+                            env, dir + "/coordinator.log", "coordinator");
+  std::vector<launch::Child> agents;
+  for (uint32_t i = 0; i < 4; ++i)
+    agents.emplace_back(std::vector<std::string>{bin("firl-agent"), "--config", yaml, "--id", std::to_string(i)}, env,
+                        dir + "/agent" + std::to_string(i) + ".log", "agent");
+  // Every agent up; they link within a second or so, and 4 s later no round has been played.
+  ASSERT_TRUE(eventually(
+      [&] {
+        for (uint32_t i = 0; i < 4; ++i)
+          if (slurp(dir + "/agent" + std::to_string(i) + ".log").find("joined domain") == std::string::npos) return false;
+        return true;
+      },
+      std::chrono::seconds(20)));
+  std::this_thread::sleep_for(std::chrono::seconds(4));
+  EXPECT_FALSE(coordinator.wait(std::chrono::milliseconds(1))) << slurp(dir + "/coordinator.log");
+  EXPECT_EQ(slurp(dir + "/coordinator.log").find("agents present"), std::string::npos)
+      << slurp(dir + "/coordinator.log");
+  const std::string rlog = dir + "/record.log";
+  launch::Child rec({tool(), "record", "--out", file, "--config", yaml}, env, rlog, "recorder");
+  ASSERT_TRUE(coordinator.wait(std::chrono::seconds(60)));
+  EXPECT_EQ(coordinator.status(), 0) << slurp(dir + "/coordinator.log");
+  EXPECT_NE(slurp(dir + "/coordinator.log").find("and the recorder ready"), std::string::npos)
+      << slurp(dir + "/coordinator.log");
+  for (auto& a : agents) a.wait(std::chrono::seconds(10));
+  rec.signal(SIGINT);
+  ASSERT_TRUE(rec.wait(std::chrono::seconds(15)));
+  ASSERT_EQ(rec.status(), 0) << slurp(rlog);
+  const McapReader r = McapReader::open(file);
+  for (const char* topic : {"firl/export", "firl/decision"}) {
+    std::set<uint32_t> at_round_zero;
+    for (const auto& m : r.messages({topic})) {
+      uint32_t agent = 0, round = 0;
+      if (std::string(topic) == "firl/export") {
+        Export e;
+        ASSERT_TRUE(recorder::decode(m.data, m.size, e));
+        agent = e.agent_id, round = e.round;
+      } else {
+        Decision d;
+        ASSERT_TRUE(recorder::decode(m.data, m.size, d));
+        agent = d.agent_id, round = d.round;
+      }
+      if (round == 0) at_round_zero.insert(agent);
+    }
+    EXPECT_EQ(at_round_zero.size(), 4u) << topic;
+  }
+  // The recorder's own status is not in its recording: only the swarm's roles.
+  for (const auto& m : r.messages({"firl/status"})) {
+    Status s;
+    ASSERT_TRUE(recorder::decode(m.data, m.size, s));
+    EXPECT_NE(s.role, Role::kTool) << s.text;
+  }
 }
