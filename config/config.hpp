@@ -119,8 +119,8 @@ struct SecurityConfig {
 };
 
 struct DdsConfig {
-  Profile profile = Profile::kLocal;   // local: shared memory + UDP on 127.0.0.1 only;
-                                       // local-udp: UDP on 127.0.0.1 only (no shared memory)
+  Profile profile = Profile::kLocal;   // local: UDP on 127.0.0.1 only (no shared memory since
+                                       // session 7: slower here); local-udp: the same
   uint32_t domain = 0;                 // FIRL_DOMAIN overrides
   std::vector<std::string> interfaces; // network profile: interface addresses to use
   std::string server = "127.0.0.1:11811";  // discovery-server profile: server address:port
