@@ -2,13 +2,14 @@
 # Swarm benchmark: synchronous round rate with a fixed policy for N agent processes and
 # in-process, the time until all have discovered each other, exports received per agent per round
 # (scoped by the radio, and unscoped for comparison), CPU time, and peak RSS per agent process.
-# Prints one table. Every run uses its own DDS domain on loopback/shared memory only.
+# Prints one table. Every run uses its own DDS domain on loopback (and shared memory) only.
 #
 # Usage: bench/swarm_bench.sh [BUILD_DIR] [N ...]              (default N: 25 50 100 200)
 #   FIRL_BENCH_ROUNDS    rounds per run (default 200)
 #   FIRL_BENCH_ALL_NS    N also run with unscoped exports (default "25 100")
-#   FIRL_BENCH_PROFILE   local (default: shared memory + loopback UDP) | local-udp (loopback UDP
-#                        only) | discovery-server (starts fast-discovery-server on 127.0.0.1,
+#   FIRL_BENCH_PROFILE   local (default: loopback UDP; shared memory too with a FIRL_PROFILES copy
+#                        that adds firl_shm to it) | local-udp (loopback UDP; what the coordinator
+#                        uses) | discovery-server (starts fast-discovery-server on 127.0.0.1,
 #                        loopback UDP only) | both (local, discovery-server) | all three
 #   FIRL_BENCH_POLICY    random (default: the lattice density stays put, so neighbourhoods keep
 #                        their size as N grows) | field-following (the swarm gathers on the phenomenon)
@@ -30,7 +31,7 @@ case "${FIRL_BENCH_PROFILE:-local}" in
   both) PROFILES=(local discovery-server) ;; all) PROFILES=(local local-udp discovery-server) ;;
   *) echo "FIRL_BENCH_PROFILE: expected local, local-udp, discovery-server, both or all, got '${FIRL_BENCH_PROFILE}'" >&2; exit 2 ;;
 esac
-domain=$(( 180 + $$ % 40 ))
+domain=$(( 200 + $$ % 20 ))  # benchmarks use 200-232; tests use up to 180
 server_pid=""
 cleanup() { [[ -n "$server_pid" ]] && kill "$server_pid" 2>/dev/null || true; }
 trap cleanup EXIT

@@ -18,9 +18,13 @@
         <type>SHM</type>
         <segment_size>2097152</segment_size>
       </transport_descriptor>
+      <!-- Receive buffers of 4 MB (the kernel caps them at net.core.rmem_max): with the default
+           (net.core.rmem_default, 208 KB) a reader whose thread was descheduled under load lost
+           best-effort samples of a burst (a replay at rate 10 in CI: 12 of 189 exports). -->
       <transport_descriptor>
         <transport_id>firl_udp_loopback</transport_id>
         <type>UDPv4</type>
+        <receiveBufferSize>4194304</receiveBufferSize>
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>

@@ -17,11 +17,12 @@
 //       "published t_ns=T". Prints for each agent "first_status id=I version=V t_ns=T" and
 //       "version_status id=I version=VERSION t_ns=T" (steady clock, comparable across
 //       processes on this host). Exits 0 once N agents reported VERSION, 1 on timeout.
-//   dds_inject wait-round R [TIMEOUT_S]
+//   dds_inject wait-round R [TIMEOUT_S [AGENTS]]  (AGENTS: say when that many decision writers matched)
 //       Exits 0 as soon as it hears a decision of round >= R (prints "round R seen"), 1 on timeout.
 //   dds_inject wait-learner E R [TIMEOUT_S]
 //       Exits 0 as soon as the learner's Status says it trained on (episode E, round >= R) or any
-//       later episode (prints "learner at episode E round R"), 1 on timeout.
+//       later episode (prints "learner at episode E round R"), 1 on timeout; prints "heard the
+//       learner" at its first Status of the learner (tests start the coordinator after it).
 //   dds_inject watch SECONDS
 //       Prints every agent Status it hears, "status id=I version=V rejected=R", for SECONDS.
 //   dds_inject intrude VERSION SECONDS [EXPORT_PARTITION]
@@ -258,13 +259,19 @@ int weights(uint32_t version, uint32_t n, double timeout_s) {
   return 0;
 }
 
-int wait_round(uint32_t round, double timeout_s) {
+int wait_round(uint32_t round, uint32_t agents, double timeout_s) {
   firl::dds::Participant p(dds_config(), "dds_inject");
   firl::dds::Signal signal;
   firl::dds::Reader<Decision> decision_in(p, &signal);
   const auto t0 = Clock::now();
+  bool matched = agents == 0;
   while (seconds_since(t0) < timeout_s) {
     signal.wait_for(std::chrono::milliseconds(20));
+    // Tests start the coordinator after this line: a watch that matched late could miss the run.
+    if (!matched && decision_in.matched() >= static_cast<int>(agents)) {
+      matched = true;
+      say("matched " + std::to_string(agents) + " decision writers");
+    }
     std::vector<Decision> ds;
     decision_in.take(ds);
     for (auto& d : ds)
@@ -282,17 +289,25 @@ int wait_learner(uint32_t episode, uint32_t round, double timeout_s) {
   firl::dds::Signal signal;
   firl::dds::Reader<Status> status_in(p, &signal);
   const auto t0 = Clock::now();
+  bool heard = false;
   while (seconds_since(t0) < timeout_s) {
     signal.wait_for(std::chrono::milliseconds(20));
     std::vector<Status> ss;
     status_in.take(ss);
-    for (auto& s : ss)
+    for (auto& s : ss) {
+      // Tests start the coordinator only after this line: a watch that matched the learner late
+      // could miss the whole (short) training.
+      if (s.role == Role::kLearner && !heard) {
+        heard = true;
+        say("heard the learner");
+      }
       if (s.role == Role::kLearner && s.text == "ack" &&
           (s.episode > episode || (s.episode == episode && s.round >= round))) {
         say("learner at episode " + std::to_string(s.episode) + " round " + std::to_string(s.round) + " updates " +
             std::to_string(s.updates));
         return 0;
       }
+    }
   }
   say("timeout");
   return 1;
@@ -377,8 +392,9 @@ int main(int argc, char** argv) {
     if (mode == "weights" && (argc == 4 || argc == 5))
       return weights(static_cast<uint32_t>(std::atoi(argv[2])), static_cast<uint32_t>(std::atoi(argv[3])),
                      argc == 5 ? std::atof(argv[4]) : 30.0);
-    if (mode == "wait-round" && (argc == 3 || argc == 4))
-      return wait_round(static_cast<uint32_t>(std::atoi(argv[2])), argc == 4 ? std::atof(argv[3]) : 60.0);
+    if (mode == "wait-round" && argc >= 3 && argc <= 5)
+      return wait_round(static_cast<uint32_t>(std::atoi(argv[2])), argc == 5 ? static_cast<uint32_t>(std::atoi(argv[4])) : 0,
+                        argc >= 4 ? std::atof(argv[3]) : 60.0);
     if (mode == "wait-learner" && (argc == 4 || argc == 5))
       return wait_learner(static_cast<uint32_t>(std::atoi(argv[2])), static_cast<uint32_t>(std::atoi(argv[3])),
                           argc == 5 ? std::atof(argv[4]) : 60.0);
@@ -391,7 +407,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::fprintf(stderr,
-               "usage: dds_inject attack N [TIMEOUT_S] | weights VERSION N [TIMEOUT_S] | wait-round R [TIMEOUT_S] | "
+               "usage: dds_inject attack N [TIMEOUT_S] | weights VERSION N [TIMEOUT_S] | wait-round R [TIMEOUT_S [AGENTS]] | "
                "wait-learner E R [TIMEOUT_S] | watch SECONDS | intrude VERSION SECONDS [EXPORT_PARTITION]\n");
   return 2;
 }

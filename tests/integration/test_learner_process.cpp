@@ -115,6 +115,9 @@ TEST_P(LearnerResume, ResumedTrainingEqualsUninterrupted) {
   {
     launch::Child learner({bin("firl-learner"), "--config", cfg, "--out", run + "/learner"}, env, run + "/learner_1.log");
     launch::Child watch({tests_bin("dds_inject"), "wait-learner", "1", "40", "60"}, env, run + "/watch.log");
+    ASSERT_TRUE(eventually([&] { return slurp(run + "/watch.log").find("heard the learner") != std::string::npos; },
+                           std::chrono::seconds(30)))
+        << slurp(run + "/watch.log");
     launch::Child coordinator({bin("firl-coordinator"), "--config", cfg, "--mode", "train", "--inproc", "--out",
                                run + "/coordinator"},
                               env, run + "/coordinator_1.log");

@@ -171,8 +171,10 @@ TEST(Swarm, AgentKilledMidEpisodeIsHeld) {
   const uint32_t victim = 4, rounds = 300, kill_after = 5;
 
   auto agents = start_agents(9, cfg, env, dir);
-  launch::Child watch({tests_bin("dds_inject"), "wait-round", std::to_string(kill_after), "60"}, env,
+  launch::Child watch({tests_bin("dds_inject"), "wait-round", std::to_string(kill_after), "60", "9"}, env,
                       dir + "/watch.log");
+  ASSERT_TRUE(eventually([&] { return slurp(dir + "/watch.log").find("matched 9") != std::string::npos; }, 30s))
+      << slurp(dir + "/watch.log");
   launch::Child coordinator({bin("firl-coordinator"), "--config", cfg, "--mode", "eval", "--out", dir + "/out"}, env,
                             dir + "/coordinator.log");
   ASSERT_TRUE(watch.wait(70s));
