@@ -7,9 +7,8 @@
 # Usage: bench/swarm_bench.sh [BUILD_DIR] [N ...]              (default N: 25 50 100 200)
 #   FIRL_BENCH_ROUNDS    rounds per run (default 200)
 #   FIRL_BENCH_ALL_NS    N also run with unscoped exports (default "25 100")
-#   FIRL_BENCH_PROFILE   local (default: loopback UDP; shared memory too with a FIRL_PROFILES copy
-#                        that adds firl_shm to it) | local-udp (loopback UDP; what the coordinator
-#                        uses) | discovery-server (starts fast-discovery-server on 127.0.0.1,
+#   FIRL_BENCH_PROFILE   local (default: loopback UDP) | local-shm (shared memory + loopback
+#                        UDP) | discovery-server (starts fast-discovery-server on 127.0.0.1,
 #                        loopback UDP only) | both (local, discovery-server) | all three
 #   FIRL_BENCH_POLICY    random (default: the lattice density stays put, so neighbourhoods keep
 #                        their size as N grows) | field-following (the swarm gathers on the phenomenon)
@@ -27,9 +26,9 @@ ALL_NS=" ${FIRL_BENCH_ALL_NS:-25 100} "
 POLICY="${FIRL_BENCH_POLICY:-random}"
 DISC="${FIRL_BENCH_DISCOVERY_S:-120}"
 case "${FIRL_BENCH_PROFILE:-local}" in
-  local|local-udp|discovery-server) PROFILES=("${FIRL_BENCH_PROFILE:-local}") ;;
-  both) PROFILES=(local discovery-server) ;; all) PROFILES=(local local-udp discovery-server) ;;
-  *) echo "FIRL_BENCH_PROFILE: expected local, local-udp, discovery-server, both or all, got '${FIRL_BENCH_PROFILE}'" >&2; exit 2 ;;
+  local|local-shm|discovery-server) PROFILES=("${FIRL_BENCH_PROFILE:-local}") ;;
+  both) PROFILES=(local discovery-server) ;; all) PROFILES=(local local-shm discovery-server) ;;
+  *) echo "FIRL_BENCH_PROFILE: expected local, local-shm, discovery-server, both or all, got '${FIRL_BENCH_PROFILE}'" >&2; exit 2 ;;
 esac
 domain=$(( 200 + $$ % 20 ))  # benchmarks use 200-232; tests use up to 180
 server_pid=""

@@ -93,7 +93,7 @@ struct LearnerConfig {
   uint32_t checkpoint_every = 1;    // episodes between checkpoints
 };
 
-enum class Profile { kLocal, kLocalUdp, kNetwork, kDiscoveryServer };
+enum class Profile { kLocal, kLocalUdp, kLocalShm, kNetwork, kDiscoveryServer };
 // Which exports an agent subscribes to. radio: only those of the agents the coordinator's radio
 // puts within comm_range + export_margin (each agent writes in a DDS partition of its own), so
 // deliveries per round grow with N x neighbours; all: every agent's (N^2 deliveries per round).
@@ -120,7 +120,8 @@ struct SecurityConfig {
 
 struct DdsConfig {
   Profile profile = Profile::kLocal;   // local: UDP on 127.0.0.1 only (no shared memory since
-                                       // session 7: slower here); local-udp: the same
+                                       // session 7: slower here); local-udp: the same;
+                                       // local-shm: shared memory + UDP on 127.0.0.1
   uint32_t domain = 0;                 // FIRL_DOMAIN overrides
   std::vector<std::string> interfaces; // network profile: interface addresses to use
   std::string server = "127.0.0.1:11811";  // discovery-server profile: server address:port

@@ -268,7 +268,8 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
 
   Section dds(top.raw("dds"), file, "dds");
   dds.choice<Profile>("profile", cfg.dds.profile,
-                      {{"local", Profile::kLocal}, {"local-udp", Profile::kLocalUdp}, {"network", Profile::kNetwork},
+                      {{"local", Profile::kLocal}, {"local-udp", Profile::kLocalUdp}, {"local-shm", Profile::kLocalShm},
+                       {"network", Profile::kNetwork},
                        {"discovery-server", Profile::kDiscoveryServer}});
   dds.integer("domain", cfg.dds.domain, 0, 232);
   dds.strings("interfaces", cfg.dds.interfaces);
@@ -388,6 +389,7 @@ std::string to_string(Profile p) {
   switch (p) {
     case Profile::kLocal: return "local";
     case Profile::kLocalUdp: return "local-udp";
+    case Profile::kLocalShm: return "local-shm";
     case Profile::kNetwork: return "network";
     case Profile::kDiscoveryServer: return "discovery-server";
   }

@@ -172,7 +172,8 @@ Participant::Participant(const config::DdsConfig& cfg, const std::string& name, 
   if (factory->load_XML_profiles_file(xml) != ReturnCode_t::RETCODE_OK)
     throw DdsError("cannot load DDS profiles from " + xml);
   profile_name_ = config::to_string(cfg.profile);
-  if (!shared_memory && cfg.profile == config::Profile::kLocal) profile_name_ = "local-udp";
+  if (!shared_memory && (cfg.profile == config::Profile::kLocal || cfg.profile == config::Profile::kLocalShm))
+    profile_name_ = "local-udp";
   // Tests and tools may pick another participant profile of the same file (e.g. local-udp).
   if (const char* env = std::getenv("FIRL_PARTICIPANT_PROFILE"); env && *env) profile_name_ = env;
   fdds::DomainParticipantQos qos;

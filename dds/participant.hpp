@@ -66,7 +66,7 @@ class Participant {
   // cfg.security.enabled, the participant authenticates as the identity security_identity()
   // picks (`identity` is the role's default: "coordinator", "agent-3", ...) and its files are
   // checked first; a missing or bad file is a DdsError naming it.
-  // `shared_memory` false: with the local profile, UDP on 127.0.0.1 only (profile local-udp), for
+  // `shared_memory` false: with local or local-shm, UDP on 127.0.0.1 only (profile local-udp), for
   // a process that may be killed while others run on (the coordinator): Fast DDS 2.9 keeps a
   // killed process's shared-memory ports in the others' transports, and traffic to the process
   // that replaces it can then be lost for good. Throws DdsError.

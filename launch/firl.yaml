@@ -56,7 +56,7 @@ learner:
                         # repeatable given the seed, slower under load
   threads: 1
 dds:
-  profile: local        # local | local-udp | network | discovery-server
+  profile: local        # local (UDP on 127.0.0.1) | local-shm (+ shared memory) | local-udp | network | discovery-server
   domain: 0             # FIRL_DOMAIN overrides
   export_scope: radio   # radio: hear only agents within comm_range + export_margin | all
   export_margin: 100    # metres

@@ -1,8 +1,8 @@
 <?xml version="1.0" encoding="UTF-8" ?>
-<!-- firl's Fast DDS 2.x profiles. Participants: `local` (default: UDP on 127.0.0.1 only; the
-     shared-memory transport below is defined for copies of this file that want it), `local-udp`
-     (the same transports: the coordinator with `local`, see dds/participant.hpp; tests that must
-     cross the UDP stack), `network` (UDP on
+<!-- firl's Fast DDS 2.x profiles. Participants: `local` (default: UDP on 127.0.0.1 only),
+     `local-shm` (shared memory + UDP on 127.0.0.1 only), `local-udp` (UDP on 127.0.0.1 only: the
+     coordinator with `local` or `local-shm`, see dds/participant.hpp; tests that must cross the
+     UDP stack), `network` (UDP on
      the interfaces named in the config, multicast discovery), `discovery-server` (client of a Fast DDS
      Discovery Server whose address comes from the config). No profile uses Fast DDS's unrestricted
      builtin transports: firl never sends on an interface it was not told to use.
@@ -39,12 +39,28 @@
     <!-- `local` uses UDP on 127.0.0.1 only since session 7: on these machines Fast DDS's
          shared-memory transport cost twice the CPU of loopback UDP per round (25 agents: 52.9
          rounds/s with shared memory + UDP, 105.2 with UDP alone; a training 6.61 s an episode
-         against 5.25 s, same episodes; bench/README.md). To use shared memory, add firl_shm to
-         userTransports in a copy of this file (dds.profiles_file or FIRL_PROFILES). -->
+         against 5.25 s, same episodes; bench/README.md). `local-shm` below is the former
+         default, shared memory + UDP on 127.0.0.1 (`dds.profile: local-shm`). -->
     <participant profile_name="local" is_default_profile="true">
       <rtps>
         <useBuiltinTransports>false</useBuiltinTransports>
         <userTransports>
+          <transport_id>firl_udp_loopback</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <participant profile_name="local-shm">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>firl_shm</transport_id>
           <transport_id>firl_udp_loopback</transport_id>
         </userTransports>
         <builtin>

@@ -75,7 +75,7 @@ policy::Weights random_weights(uint32_t version, uint32_t seed) { return firl::t
 config::DdsConfig dds_config() {
   if (const char* file = std::getenv("FIRL_INJECT_CONFIG"); file && *file) return config::load_file(file).dds;
   config::DdsConfig cfg;
-  cfg.profile = config::Profile::kLocal;  // shared memory + UDP on 127.0.0.1; domain from FIRL_DOMAIN
+  cfg.profile = config::Profile::kLocal;  // UDP on 127.0.0.1; domain from FIRL_DOMAIN
   return cfg;
 }
 

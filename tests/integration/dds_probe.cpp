@@ -14,17 +14,18 @@ using namespace firl;
 
 int main(int argc, char** argv) {
   if (argc != 4) {
-    std::fprintf(stderr, "usage: dds_probe send|receive local|local-udp N\n");
+    std::fprintf(stderr, "usage: dds_probe send|receive local|local-udp|local-shm N\n");
     return 2;
   }
   const std::string mode = argv[1];
   config::DdsConfig cfg;
   cfg.profile = config::Profile::kLocal;
-  const bool udp_only = std::string(argv[2]) == "local-udp";
+  const std::string profile = argv[2];
   const int n = std::atoi(argv[3]);
   try {
-    // local-udp is selected through a profile override: same file, other participant profile.
-    if (udp_only) setenv("FIRL_PARTICIPANT_PROFILE", "local-udp", 1);
+    // local-udp and local-shm are selected through a profile override: same file, other
+    // participant profile.
+    if (profile != "local") setenv("FIRL_PARTICIPANT_PROFILE", profile.c_str(), 1);
     firl::dds::Participant p(cfg, "dds_probe_" + mode);
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
     if (mode == "send") {

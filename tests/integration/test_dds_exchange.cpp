@@ -1,10 +1,7 @@
 // Two real processes exchange typed messages over DDS on their own domain (loopback only):
 // 50 status messages and one 324 KB weights message, over the default profile (UDP on 127.0.0.1),
-// the local-udp one, and `local` with shared memory added back (a copy of the profiles file with
-// firl_shm in its transports, as docs/deploy.md tells users who want it).
+// the local-udp one, and local-shm (shared memory + UDP on 127.0.0.1).
 #include <gtest/gtest.h>
-
-#include <fstream>
 
 #include "harness.hpp"
 
@@ -15,7 +12,6 @@ struct Exchange {
   const char* name;
   const char* profile;
   int domain;
-  bool shared_memory;  // FIRL_PROFILES: the shipped file with firl_shm in `local`'s transports
 };
 void PrintTo(const Exchange& e, std::ostream* os) { *os << e.name; }
 class DdsExchange : public ::testing::TestWithParam<Exchange> {};
@@ -23,18 +19,7 @@ class DdsExchange : public ::testing::TestWithParam<Exchange> {};
 TEST_P(DdsExchange, TypedMessagesArrive) {
   const Exchange& how = GetParam();
   const std::string dir = run_dir(std::string("dds_exchange_") + how.name);
-  std::map<std::string, std::string> env = {{"FIRL_DOMAIN", std::to_string(how.domain)}};
-  if (how.shared_memory) {
-    std::string xml = slurp(source("idl/profiles/firl_profiles.xml"));
-    const std::string at = "<transport_id>firl_udp_loopback</transport_id>";
-    const size_t local = xml.find("profile_name=\"local\"");
-    ASSERT_NE(local, std::string::npos);
-    const size_t t = xml.find(at, local);
-    ASSERT_NE(t, std::string::npos);
-    xml.insert(t, "<transport_id>firl_shm</transport_id>");
-    std::ofstream(dir + "/profiles.xml") << xml;
-    env["FIRL_PROFILES"] = dir + "/profiles.xml";
-  }
+  const std::map<std::string, std::string> env = {{"FIRL_DOMAIN", std::to_string(how.domain)}};
   launch::Child rx({tests_bin("dds_probe"), "receive", how.profile, "50"}, env, dir + "/rx.log");
   launch::Child tx({tests_bin("dds_probe"), "send", how.profile, "50"}, env, dir + "/tx.log");
   ASSERT_TRUE(rx.wait(std::chrono::seconds(30))) << slurp(dir + "/rx.log");
@@ -49,6 +34,6 @@ TEST_P(DdsExchange, TypedMessagesArrive) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Profiles, DdsExchange,
-                         ::testing::Values(Exchange{"local", "local", 41, false}, Exchange{"local_udp", "local-udp", 42, false},
-                                           Exchange{"local_shm", "local", 43, true}),
+                         ::testing::Values(Exchange{"local", "local", 41}, Exchange{"local_udp", "local-udp", 42},
+                                           Exchange{"local_shm", "local-shm", 43}),
                          [](const ::testing::TestParamInfo<Exchange>& i) { return std::string(i.param.name); });
