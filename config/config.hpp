@@ -154,6 +154,7 @@ struct LaunchConfig {
   std::string out = "runs/launch";  // run folder: logs, metrics, checkpoints
   std::string policy;           // eval: safetensors policy for the agents
   uint32_t max_restarts = 5;    // per agent (and learner, coordinator): restarts after a crash before the launch fails
+  bool discovery_server = false;  // start fast-discovery-server at dds.server first (profile discovery-server)
 };
 
 // The whole configuration of a run.

@@ -330,6 +330,7 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
   la.string("out", cfg.launch.out);
   la.string("policy", cfg.launch.policy);
   la.integer("max_restarts", cfg.launch.max_restarts, 0, 1000);
+  la.boolean("discovery_server", cfg.launch.discovery_server);
   la.finish();
 
   top.finish();
@@ -536,6 +537,7 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "out" << YAML::Value << c.launch.out;
   e << YAML::Key << "policy" << YAML::Value << c.launch.policy;
   e << YAML::Key << "max_restarts" << YAML::Value << c.launch.max_restarts;
+  e << YAML::Key << "discovery_server" << YAML::Value << c.launch.discovery_server;
   e << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <sstream>
 
 #include "config/config.hpp"
 #include "dds/security.hpp"
@@ -148,6 +149,30 @@ class Progress {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
 
+// launch.discovery_server: the fast-discovery-server command for dds.server ("" when not asked).
+std::vector<std::string> discovery_server_command(const config::Config& cfg) {
+  if (!cfg.launch.discovery_server) return {};
+  const std::string where = (cfg.source.empty() ? std::string("config") : cfg.source) + ": launch.discovery_server: ";
+  if (cfg.dds.profile != config::Profile::kDiscoveryServer)
+    throw std::runtime_error(where + "true needs dds.profile: discovery-server (got " + config::to_string(cfg.dds.profile) +
+                             ")");
+  const size_t colon = cfg.dds.server.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == cfg.dds.server.size())
+    throw std::runtime_error(where + "dds.server must be ADDRESS:PORT, got '" + cfg.dds.server + "'");
+  std::string exe;
+  const char* path = std::getenv("PATH");
+  std::stringstream dirs(path ? path : "/usr/bin");
+  for (std::string d; std::getline(dirs, d, ':');)
+    if (!d.empty() && ::access((d + "/fast-discovery-server").c_str(), X_OK) == 0) {
+      exe = d + "/fast-discovery-server";
+      break;
+    }
+  if (exe.empty())
+    throw std::runtime_error(where + "fast-discovery-server is not on PATH (Debian package fastdds-tools; "
+                             "scripts/install_deps.sh installs it)");
+  return {exe, "-i", "0", "-l", cfg.dds.server.substr(0, colon), "-p", cfg.dds.server.substr(colon + 1)};
+}
+
 // The swarm of one run folder: its config file and processes.
 launch::SwarmPlan plan_for(const config::Config& cfg, const std::string& dir, bool train, bool agent_processes) {
   launch::SwarmPlan plan;
@@ -159,6 +184,7 @@ launch::SwarmPlan plan_for(const config::Config& cfg, const std::string& dir, bo
   plan.num_agents = cfg.world.num_agents();
   plan.max_restarts = cfg.launch.max_restarts;
   plan.security = cfg.dds.security.enabled;
+  plan.discovery_server = discovery_server_command(cfg);
   return plan;
 }
 

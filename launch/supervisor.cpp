@@ -107,6 +107,18 @@ int Supervisor::run(const std::function<void()>& tick) {
   std::map<std::string, std::string> learner_env = plan_.env;
   if (!learner_env.count("OPENBLAS_NUM_THREADS")) learner_env["OPENBLAS_NUM_THREADS"] = "2";  // fastest here (bench/)
 
+  // The discovery server before everyone (if asked): clients only find each other through it.
+  std::unique_ptr<Child> discovery_server;
+  if (!plan_.discovery_server.empty()) {
+    discovery_server = std::make_unique<Child>(plan_.discovery_server, plan_.env, log_dir_ + "/discovery_server.log",
+                                               "discovery server");
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    if (!discovery_server->running()) {
+      say("the discovery server exited at once (exit " + std::to_string(discovery_server->status()) + "): see " +
+          log_dir_ + "/discovery_server.log");
+      return 1;
+    }
+  }
   // A recorder first (if asked), so it hears the whole run (the coordinator waits for it, below);
   // then the learner (it publishes the initial weights), the agents, and the coordinator.
   std::unique_ptr<Child> recorder;
@@ -245,6 +257,7 @@ int Supervisor::run(const std::function<void()>& tick) {
     recorder->stop(std::chrono::seconds(10));  // SIGTERM: it closes the file with its summary
     say("recording: " + plan_.record_file + " (see " + log_dir_ + "/record.log)");
   }
+  if (discovery_server) discovery_server->stop(std::chrono::seconds(5));
   clean_shared_memory();
   if (rc == 0 && failed) rc = 1;
   return rc;

@@ -29,6 +29,8 @@ struct SwarmPlan {
   std::vector<std::string> coordinator_args;  // extra arguments (--episodes, --first-episode ...)
   bool resume = false;                    // the learner resumes from its checkpoint
   std::string record_file;                // non-empty: `firl record --out` this file for the whole run
+  std::vector<std::string> discovery_server;  // non-empty: this command (fast-discovery-server ...)
+                                              // starts first and stops last
   std::map<std::string, std::string> env; // extra environment for every child
   bool security = false;                  // DDS-Security: each child gets its identity (--identity), and
                                           // in eval the agents get the policy file (only the learner

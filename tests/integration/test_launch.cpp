@@ -1,7 +1,8 @@
 // `firl launch` and the firl command from outside: a small swarm of real processes, an agent
 // SIGKILLed mid-episode is restarted and the episode completes; a SIGKILLed coordinator is
 // restarted with --resume and the run folder ends whole (domain 134); SIGINT stops every child;
-// bad command lines get a usage error naming the argument.
+// launch.discovery_server starts and stops the server (domains 136, 137); bad command lines get a
+// usage error naming the argument.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -171,6 +172,52 @@ TEST_P(LaunchStopped, LeavesNoChild) {
 INSTANTIATE_TEST_SUITE_P(Launch, LaunchStopped,
                          ::testing::Values(Stop{"sigint", SIGINT, "122"}, Stop{"sigkill", SIGKILL, "124"}),
                          [](const ::testing::TestParamInfo<Stop>& i) { return std::string(i.param.name); });
+
+// launch.discovery_server: firl launch starts fast-discovery-server at dds.server (loopback
+// here) before everyone, the swarm discovers through it, and it is stopped at the end. A
+// recorder runs too, and round 0 waits for it (--wait-recorder).
+TEST(Launch, StartsItsDiscoveryServerAndWaitsForTheRecorder) {
+  const std::string dir = run_dir("launch_discovery_server");
+  const std::string cfg = write_config(
+      dir, std::string(kSmallSwarm) +
+               "dds: {profile: discovery-server, server: \"127.0.0.1:12136\", interfaces: [127.0.0.1]}\n"
+               "record: {enabled: true, file: run.mcap}\n"
+               "launch: {mode: eval, discovery_server: true, out: " + dir + "/run}\n");
+  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "136"}}, dir + "/firl.log");
+  pid_t server = -1;
+  ASSERT_TRUE(eventually(
+      [&] {
+        for (pid_t p : children_of(firl.pid()))
+          if (cmdline(p).find("fast-discovery-server -i 0 -l 127.0.0.1 -p 12136") != std::string::npos) server = p;
+        return server > 0;
+      },
+      std::chrono::seconds(20)))
+      << slurp(dir + "/firl.log");
+  ASSERT_TRUE(firl.wait(std::chrono::seconds(120))) << slurp(dir + "/firl.log");
+  EXPECT_EQ(firl.status(), 0) << slurp(dir + "/firl.log");
+  const std::string coordinator = slurp(dir + "/run/logs/coordinator.log");
+  EXPECT_NE(coordinator.find("(profile discovery-server)"), std::string::npos) << coordinator;
+  EXPECT_NE(coordinator.find("agents present, and the recorder ready,"), std::string::npos) << coordinator;
+  EXPECT_EQ(read_csv(dir + "/run/episodes.csv").size(), 2u) << slurp(dir + "/run/episodes.csv");  // header + 1
+  EXPECT_NE(slurp(dir + "/run/logs/record.log").find("firl record: " + dir + "/run/run.mcap: "), std::string::npos)
+      << slurp(dir + "/run/logs/record.log");
+  // The server is gone with the launch.
+  EXPECT_FALSE(std::filesystem::exists("/proc/" + std::to_string(server)) &&
+               cmdline(server).find("fast-discovery-server") != std::string::npos);
+}
+
+// Asked for a discovery server without its profile: a config error naming the key.
+TEST(Launch, DiscoveryServerWithoutItsProfileIsAnError) {
+  const std::string dir = run_dir("launch_discovery_server_bad");
+  const std::string cfg =
+      write_config(dir, std::string(kSmallSwarm) + "launch: {mode: eval, discovery_server: true, out: " + dir + "/run}\n");
+  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "137"}}, dir + "/firl.log");
+  ASSERT_TRUE(firl.wait(std::chrono::seconds(30)));
+  EXPECT_NE(firl.status(), 0);
+  EXPECT_NE(slurp(dir + "/firl.log").find("launch.discovery_server: true needs dds.profile: discovery-server (got local)"),
+            std::string::npos)
+      << slurp(dir + "/firl.log");
+}
 
 TEST(Launch, BadCommandLinesNameTheArgument) {
   const std::string dir = run_dir("launch_cli");
