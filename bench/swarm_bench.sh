@@ -30,7 +30,7 @@ case "${FIRL_BENCH_PROFILE:-local}" in
   both) PROFILES=(local discovery-server) ;; all) PROFILES=(local local-shm discovery-server) ;;
   *) echo "FIRL_BENCH_PROFILE: expected local, local-shm, discovery-server, both or all, got '${FIRL_BENCH_PROFILE}'" >&2; exit 2 ;;
 esac
-domain=$(( 200 + $$ % 20 ))  # benchmarks use 200-232; tests use up to 180
+domain=$(( 212 + $$ % 10 ))  # 213-232 with the increments; tests use up to 211 (view browser)
 server_pid=""
 cleanup() { [[ -n "$server_pid" ]] && kill "$server_pid" 2>/dev/null || true; }
 trap cleanup EXIT

@@ -179,9 +179,10 @@ struct CoordinatorApp::Impl {
         learner = s;
         learner_seen = true;
       } else if (s.role == Role::kTool) {
+        // Ready for this coordinator's run: it has heard this coordinator (not a dead predecessor).
         if (s.text.rfind("recorder ", 0) == 0) {
-          recorder_ready = recorder_ready || s.text == kRecorderReady;
-          recorder_text = s.text;
+          recorder_ready = recorder_ready || (s.text == kRecorderReady && s.run == run_id);
+          recorder_text = s.text == kRecorderReady && s.run != run_id ? "ready for another coordinator run" : s.text;
         }
       } else if (s.role == Role::kAgent) {
         if (s.text.rfind("id-request ", 0) == 0) {
@@ -275,18 +276,28 @@ struct CoordinatorApp::Impl {
   }
 
   void wait_for_agents() {
-    if (inprocess()) return;
+    if (inprocess()) {
+      if (opt.wait_recorder) log("--wait-recorder: ignored with in-process agents (their traffic is not on DDS)");
+      return;
+    }
     const auto t0 = Clock::now();
-    log("waiting for " + std::to_string(n()) + " agents");
+    Clock::time_point last_wait_status{};
+    log("waiting for " + std::to_string(n()) + " agents" + (opt.wait_recorder ? " and a recorder" : ""));
     while (!stopping) {
       poll_status();
       // Present, and listening on both sides: round 0's perceptions must not go out before every
       // agent has matched this coordinator's endpoints (its view of the match can come first).
       const bool swarm_ready = agents.size() >= n() && unlinked_agents().empty() && link->ready();
       if (swarm_ready && (!opt.wait_recorder || recorder_ready)) break;
+      // The recorder must hear this coordinator's Status (see recorder.cpp) before it says ready.
+      if (opt.wait_recorder && seconds_since(last_wait_status) > 0.5) {
+        publish_status(0, 0, "waiting");
+        last_wait_status = Clock::now();
+      }
       if (seconds_since(t0) > cfg.coordinator.discovery_timeout_s)
         throw std::runtime_error(
-            "agents did not appear within " + std::to_string(cfg.coordinator.discovery_timeout_s) +
+            std::string(swarm_ready ? "the recorder was not ready" : "agents did not appear") + " within " +
+            std::to_string(cfg.coordinator.discovery_timeout_s) +
             " s (coordinator.discovery_timeout_s): " +
             (agents.size() < n()            ? missing_agents()
              : !unlinked_agents().empty() ? "all report status, but agents " + unlinked_agents() +

@@ -157,8 +157,10 @@ std::vector<std::string> discovery_server_command(const config::Config& cfg) {
     throw std::runtime_error(where + "true needs dds.profile: discovery-server (got " + config::to_string(cfg.dds.profile) +
                              ")");
   const size_t colon = cfg.dds.server.rfind(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 == cfg.dds.server.size())
-    throw std::runtime_error(where + "dds.server must be ADDRESS:PORT, got '" + cfg.dds.server + "'");
+  const std::string port = colon == std::string::npos ? "" : cfg.dds.server.substr(colon + 1);
+  if (colon == 0 || port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
+      std::stoul(port) == 0 || std::stoul(port) > 65535)
+    throw std::runtime_error(where + "dds.server must be ADDRESS:PORT (port 1-65535), got '" + cfg.dds.server + "'");
   std::string exe;
   const char* path = std::getenv("PATH");
   std::stringstream dirs(path ? path : "/usr/bin");
@@ -170,7 +172,7 @@ std::vector<std::string> discovery_server_command(const config::Config& cfg) {
   if (exe.empty())
     throw std::runtime_error(where + "fast-discovery-server is not on PATH (Debian package fastdds-tools; "
                              "scripts/install_deps.sh installs it)");
-  return {exe, "-i", "0", "-l", cfg.dds.server.substr(0, colon), "-p", cfg.dds.server.substr(colon + 1)};
+  return {exe, "-i", "0", "-l", cfg.dds.server.substr(0, colon), "-p", port};
 }
 
 // The swarm of one run folder: its config file and processes.

@@ -5,6 +5,7 @@
 
 #include <cctype>
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -105,7 +106,9 @@ int Supervisor::run(const std::function<void()>& tick) {
     return identity(a, "agent-" + std::to_string(id));
   };
   std::map<std::string, std::string> learner_env = plan_.env;
-  if (!learner_env.count("OPENBLAS_NUM_THREADS")) learner_env["OPENBLAS_NUM_THREADS"] = "2";  // fastest here (bench/)
+  // OpenBLAS 2 threads: fastest here (bench/), unless the caller's environment says otherwise.
+  if (!learner_env.count("OPENBLAS_NUM_THREADS") && std::getenv("OPENBLAS_NUM_THREADS") == nullptr)
+    learner_env["OPENBLAS_NUM_THREADS"] = "2";
 
   // The discovery server before everyone (if asked): clients only find each other through it.
   std::unique_ptr<Child> discovery_server;
@@ -126,6 +129,8 @@ int Supervisor::run(const std::function<void()>& tick) {
     recorder = std::make_unique<Child>(
         identity({plan_.bin_dir + "/firl", "record", "--config", cfg, "--out", plan_.record_file}, "recorder"),
         plan_.env, log_dir_ + "/record.log", "recorder");
+    // The coordinator waits for it with agent processes (below); otherwise give it a head start.
+    if (!plan_.agent_processes || plan_.security) std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
   std::unique_ptr<Child> learner;
   uint32_t learner_restarts = 0;
@@ -165,8 +170,15 @@ int Supervisor::run(const std::function<void()>& tick) {
 
   int rc = 0;
   bool failed = false;
+  bool server_gone = false;
   while (true) {
     if (tick) tick();
+    // Matches made stay; participants that start after this (restarts) find no one.
+    if (discovery_server && !server_gone && !discovery_server->running()) {
+      server_gone = true;
+      say("the discovery server exited (exit " + std::to_string(discovery_server->status()) +
+          "): restarted processes will not discover the others; see " + log_dir_ + "/discovery_server.log");
+    }
     if (failed) {
       say("stopping every process");
       rc = 1;

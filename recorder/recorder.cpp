@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <random>
+#include <set>
 #include <stdexcept>
 
 #include "dds/endpoint.hpp"
@@ -56,6 +57,8 @@ Recorder::Recorder(RecorderOptions options) : opt_(std::move(options)) {
       if (std::find(topics_.begin(), topics_.end(), full) == topics_.end()) topics_.push_back(full);
     }
   }
+  // The status reader is created last: its match by a process shows all the others' (run()).
+  std::stable_partition(topics_.begin(), topics_.end(), [](const std::string& t) { return t != "firl/status"; });
 }
 
 Recorder::~Recorder() = default;
@@ -83,14 +86,24 @@ int Recorder::run() {
     channel_of.push_back(writer.add_channel(schema, t->topic, "cdr", meta));
   }
 
+  // Whose Status this recorder has heard (for its readiness, below): agents by id, and the last
+  // coordinator run.
+  std::set<uint32_t> agents_heard;
+  uint64_t coordinator_run = 0;
   // Readers: their callbacks only queue (DDS threads); this thread writes.
   std::vector<std::unique_ptr<RawReader>> readers;
   for (size_t i = 0; i < types.size(); ++i) {
     const uint16_t channel = channel_of[i];
-    auto queue_sample = [this, channel](const uint8_t* data, size_t size, uint64_t source_ns) {
+    const bool is_status = types[i]->topic == "firl/status";
+    auto queue_sample = [this, channel, is_status, &agents_heard, &coordinator_run](const uint8_t* data, size_t size,
+                                                                                    uint64_t source_ns) {
       Pending p{channel, wall_ns(), source_ns, std::string(reinterpret_cast<const char*>(data), size)};
+      Status st;
+      const bool status = is_status && decode(data, size, st);
       std::lock_guard<std::mutex> lk(mu_);
       queue_.push_back(std::move(p));  // no wake-up per sample: the writer thread drains every 50 ms
+      if (status && st.role == Role::kAgent) agents_heard.insert(st.id);
+      if (status && st.role == Role::kCoordinator) coordinator_run = st.run;
     };
     // Perceptions and exports live in one partition per agent: a wildcard subscriber sees them all.
     readers.push_back(std::make_unique<RawReader>(participant, *types[i], types[i]->partitioned ? "*" : "", queue_sample));
@@ -117,7 +130,8 @@ int Recorder::run() {
     }
     batch.clear();
   };
-  // Matched remote writers per topic, printed when they change (tools and tests wait on them).
+  // Matched writers per topic (status: this recorder's own too), printed when they change (tools
+  // and tests wait on them).
   std::string matched_line;
   auto report_matched = [&] {
     std::string line = "firl record: matched writers:";
@@ -131,8 +145,12 @@ int Recorder::run() {
     }
   };
   // Readiness, for a coordinator started with --wait-recorder: a Status (role tool) every 500 ms
-  // that says kRecorderReady once this recorder has matched every writer of round 0 (the
-  // coordinator's and each of config.world's agents'), else what it still waits for. The
+  // that says kRecorderReady, with the coordinator's run, once this recorder has matched every
+  // writer of round 0 (the coordinator's and each of config.world's agents') and heard a Status
+  // of that coordinator and of every agent; else what it still waits for. Hearing a process's
+  // Status shows that the other side of the match is done too: that process has matched this
+  // recorder's status reader, announced by discovery (a reliable, ordered stream) after every
+  // other reader of this recorder, so its writers have matched those readers as well. The
   // recorder's own samples are not recorded (RawReader skips its participant's).
   std::unique_ptr<dds::Writer<Status>> status_out;
   try {
@@ -145,6 +163,9 @@ int Recorder::run() {
   const uint32_t agents = opt_.config.world.num_agents();
   Clock::time_point last_status{};
   std::string last_ready_text;
+  uint64_t last_run = 0;
+  // Without the status topic (--topics), readiness is this recorder's side of the matches only.
+  const bool records_status = std::find(topics_.begin(), topics_.end(), "firl/status") != topics_.end();
   auto announce = [&](Clock::time_point now) {
     std::string waiting;
     for (size_t i = 0; i < types.size(); ++i) {
@@ -152,15 +173,27 @@ int Recorder::run() {
       if (have < want)
         waiting += " " + types[i]->topic.substr(5) + " " + std::to_string(have) + "/" + std::to_string(want);
     }
-    const std::string text = waiting.empty() ? std::string(kRecorderReady) : "recorder waiting for writers:" + waiting;
-    if (!status_out || (text == last_ready_text && now - last_status < std::chrono::milliseconds(500))) return;
+    uint64_t run = 0;
+    size_t heard = 0;
+    {
+      std::lock_guard<std::mutex> lk(mu_);
+      run = coordinator_run;
+      for (uint32_t a : agents_heard) heard += a < agents ? 1 : 0;
+    }
+    if (records_status && heard < agents) waiting += " agent-status " + std::to_string(heard) + "/" + std::to_string(agents);
+    if (records_status && run == 0) waiting += " coordinator-status 0/1";
+    const std::string text = waiting.empty() ? std::string(kRecorderReady) : "recorder waiting for:" + waiting;
+    if (!status_out || (text == last_ready_text && run == last_run && now - last_status < std::chrono::milliseconds(500)))
+      return;
     Status s;
     s.role = Role::kTool;
     s.id = instance;
+    s.run = run;  // the coordinator run it is ready for
     s.text = text;
     status_out->write(s);
     last_status = now;
     last_ready_text = text;
+    last_run = run;
   };
   // Until stopped or the duration is over: write what arrives, close chunks that got old.
   while (!stopping_) {

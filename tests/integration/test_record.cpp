@@ -403,7 +403,7 @@ TEST(RecorderGate, RoundZeroWaitsForTheRecorder) {
   const std::string dir = run_dir("record_gate");
   const std::string yaml = dir + "/swarm.yaml", file = dir + "/gate.mcap";
   std::ofstream(yaml) << "world:\n  lattice_rows: 2\n  lattice_cols: 2\nepisode:\n  rounds: 5\n  episodes: 1\n"
-                         "agent:\n  policy: field-following\n";
+                         "agent:\n  policy: field-following\ncoordinator:\n  discovery_timeout_s: 120\n";
   const auto env = env_for(167);
   launch::Child coordinator({bin("firl-coordinator"), "--config", yaml, "--mode", "eval", "--episodes", "1", "--out",
                              dir + "/out", "--wait-recorder"},
