@@ -5,7 +5,6 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
-#include <random>
 
 #include "dds/endpoint.hpp"
 #include "learner/dqn.hpp"
@@ -51,14 +50,7 @@ struct LearnerNode::Impl {
   Clock::time_point last_heartbeat{};
   // This process among the learners of a run (Status.id): the coordinator sees a restarted
   // learner by a new instance, and replays from the episode the new one asks for.
-  const uint32_t instance = new_instance();
-
-  static uint32_t new_instance() {
-    std::random_device rd;
-    uint32_t v = 0;
-    while (v == 0) v = rd();
-    return v;
-  }
+  const uint32_t instance = new_instance_id();
 
   explicit Impl(LearnerOptions o) : opt(std::move(o)), cfg(opt.config) {}
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -150,6 +151,15 @@ struct Status {
 };
 
 inline constexpr const char* kLinked = "linked";
+
+// A random non-zero Status.id for a process that is one of a kind (learner, recorder): a
+// restarted one is told from its predecessor by it.
+inline uint32_t new_instance_id() {
+  std::random_device rd;
+  uint32_t v = 0;
+  while (v == 0) v = rd();
+  return v;
+}
 
 // A recorder's Status (role kTool) text once it has matched every writer of round 0: the
 // coordinator's and each agent's of the swarm in its config. A coordinator started with

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <random>
 #include <set>
 #include <stdexcept>
 
@@ -29,13 +28,6 @@ int writers_before_round_zero(const std::string& topic, uint32_t agents) {
   if (topic == "firl/perception" || topic == "firl/export" || topic == "firl/decision") return static_cast<int>(agents);
   if (topic == "firl/graph_step" || topic == "firl/control") return 1;
   return 0;
-}
-
-uint32_t new_instance() {
-  std::random_device rd;
-  uint32_t v = 0;
-  while (v == 0) v = rd();
-  return v;
 }
 }  // namespace
 
@@ -159,7 +151,7 @@ int Recorder::run() {
     std::fprintf(stderr, "firl record: note: cannot publish its status (%s); a coordinator started with "
                  "--wait-recorder will not start\n", e.what());
   }
-  const uint32_t instance = new_instance();
+  const uint32_t instance = new_instance_id();
   const uint32_t agents = opt_.config.world.num_agents();
   Clock::time_point last_status{};
   std::string last_ready_text;

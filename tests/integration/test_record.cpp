@@ -117,6 +117,18 @@ double replay_seconds(const std::string& log) {
   return std::atof(log.substr(start, end - start).c_str());
 }
 
+// (agent_id, round) of a recorded perception, export or decision; false when it does not decode.
+bool agent_round(const std::string& topic, const recorder::McapMessage& m, uint32_t& agent, uint32_t& round) {
+  auto take = [&](auto msg) {
+    if (!recorder::decode(m.data, m.size, msg)) return false;
+    agent = msg.agent_id, round = msg.round;
+    return true;
+  };
+  if (topic == "firl/perception") return take(Perception{});
+  if (topic == "firl/export") return take(Export{});
+  return take(Decision{});
+}
+
 // Payloads of each topic, sorted (for comparing two recordings regardless of interleaving).
 std::map<std::string, std::vector<std::string>> payloads(const McapReader& r) {
   std::map<std::string, std::vector<std::string>> out;
@@ -209,14 +221,8 @@ TEST_F(Record, FileHoldsTheEpisode) {
     uint64_t resent = 0;
     for (const auto& m : r.messages({topic})) {
       uint32_t agent = 0, round = 0;
-      if (std::string(topic) == "firl/perception") {
-        Perception p;
-        ASSERT_TRUE(recorder::decode(m.data, m.size, p));
-        agent = p.agent_id, round = p.round;
-      } else if (std::string(topic) == "firl/export") {
-        Export e;
-        ASSERT_TRUE(recorder::decode(m.data, m.size, e));
-        agent = e.agent_id, round = e.round;
+      ASSERT_TRUE(agent_round(topic, m, agent, round)) << topic;
+      if (std::string(topic) == "firl/export") {
         const std::string bytes(reinterpret_cast<const char*>(m.data), m.size);
         auto [it, fresh] = first.emplace(std::make_pair(agent, round), bytes);
         if (!fresh) {
@@ -224,10 +230,6 @@ TEST_F(Record, FileHoldsTheEpisode) {
           ++resent;
           continue;
         }
-      } else {
-        Decision d;
-        ASSERT_TRUE(recorder::decode(m.data, m.size, d));
-        agent = d.agent_id, round = d.round;
       }
       EXPECT_LT(agent, kAgents) << topic;
       EXPECT_LT(round, kRounds) << topic;
@@ -439,15 +441,7 @@ TEST(RecorderGate, RoundZeroWaitsForTheRecorder) {
     std::set<uint32_t> at_round_zero;
     for (const auto& m : r.messages({topic})) {
       uint32_t agent = 0, round = 0;
-      if (std::string(topic) == "firl/export") {
-        Export e;
-        ASSERT_TRUE(recorder::decode(m.data, m.size, e));
-        agent = e.agent_id, round = e.round;
-      } else {
-        Decision d;
-        ASSERT_TRUE(recorder::decode(m.data, m.size, d));
-        agent = d.agent_id, round = d.round;
-      }
+      ASSERT_TRUE(agent_round(topic, m, agent, round)) << topic;
       if (round == 0) at_round_zero.insert(agent);
     }
     EXPECT_EQ(at_round_zero.size(), 4u) << topic;
