@@ -13,6 +13,7 @@
 #include <set>
 
 #include "agent/agent_core.hpp"
+#include "agent/export_resend.hpp"
 #include "agent/field_following.hpp"
 #include "agent/firl_program.hpp"
 #include "agent/learned_policy.hpp"
@@ -27,14 +28,11 @@ using Clock = std::chrono::steady_clock;
 // A wait for exports or weights longer than this is logged while it lasts (once per round), so a
 // stalled swarm names the neighbour it waits for long before the wait ends. Seconds.
 constexpr int kStallNoticeS = 5;
+// An agent not linked to a coordinator (agent_node.cpp, linked()) says so this often, with what
+// its discovery knows. Seconds.
+constexpr int kLinkNoticeS = 15;
 
-// Exports are best-effort (idl/profiles/firl_profiles.xml): a reliable export stream hits a Fast DDS
-// 2.9 defect on long runs (bench/README.md). An agent re-sends its newest export until its next
-// round begins, first after kExportResendMs and then at doubling intervals up to kExportResendMaxMs:
-// a sample lost on the way (a full shared-memory port) costs a neighbour one re-send interval,
-// and a round that ends in time re-sends nothing.
-constexpr int kExportResendMs = 100;
-constexpr int kExportResendMaxMs = 1600;
+// Exports are best-effort; when an agent re-sends its export: agent/export_resend.hpp.
 
 namespace {
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -68,10 +66,11 @@ struct AgentNode::Impl {
   std::unique_ptr<dds::Writer<Status>> status_out;
   std::unique_ptr<AgentCore> core;
 
-  // This round's export, re-sent until the next round (kExportResendMs).
+  // This round's export, re-sent until the next round (agent/export_resend.hpp).
   std::optional<Export> own_export;
   Clock::time_point resend_at = Clock::time_point::max();
-  int resend_interval_ms = kExportResendMs;
+  int resend_interval_ms = ExportResend::kMinMs;
+  ExportResend resend;
   uint64_t exports_resent = 0;
 
   bool episode_started = false;
@@ -231,6 +230,8 @@ struct AgentNode::Impl {
                                                               dds::perception_partition(id));
     export_out = std::make_unique<dds::Writer<Export>>(*participant, dds::export_partition(id));
     decision_out = std::make_unique<dds::Writer<Decision>>(*participant);
+    joined_at = Clock::now();
+    link_notice_at = joined_at + std::chrono::seconds(kLinkNoticeS);
     log(std::string("joined domain ") + std::to_string(participant->domain()) + " (" + participant->describe() + ", " +
         (opt.asynchronous ? "asynchronous" : "synchronous") + ")");
   }
@@ -256,6 +257,14 @@ struct AgentNode::Impl {
   // decision reader. The coordinator starts round 0 only when every agent says so (kLinked), as
   // its own view of the match can come first, and a perception sent then would be lost.
   bool linked() const { return perception_in->matched() > 0 && decision_out->matched() > 0; }
+  // "12 participants known, perception writer matched, decision reader not matched", for logs.
+  std::string link_state() const {
+    return std::to_string(participant->remote_participants()) + " participants known, perception writer " +
+           (perception_in->matched() > 0 ? "matched" : "not matched") + ", decision reader " +
+           (decision_out->matched() > 0 ? "matched" : "not matched");
+  }
+  Clock::time_point joined_at = Clock::now();
+  Clock::time_point link_notice_at = Clock::now() + std::chrono::seconds(kLinkNoticeS);
 
   void heartbeat(bool force) {
     const bool now_linked = linked();
@@ -418,7 +427,7 @@ struct AgentNode::Impl {
     export_out->write(e);
     if (opt.asynchronous) return;  // a free-running agent writes a fresh one every tick anyway
     own_export = std::move(e);
-    resend_interval_ms = kExportResendMs;
+    resend_interval_ms = resend.first_ms();
     resend_at = Clock::now() + std::chrono::milliseconds(resend_interval_ms);
   }
   void stop_resending() {
@@ -430,7 +439,7 @@ struct AgentNode::Impl {
     if (!own_export || Clock::now() < resend_at) return;
     export_out->write(*own_export);
     ++exports_resent;
-    resend_interval_ms = std::min(2 * resend_interval_ms, kExportResendMaxMs);
+    resend_interval_ms = ExportResend::next_ms(resend_interval_ms);
     resend_at = Clock::now() + std::chrono::milliseconds(resend_interval_ms);
   }
 
@@ -444,6 +453,7 @@ struct AgentNode::Impl {
     }
     scope_exports(p);
     ++rounds_run;
+    resend.round_started(p.episode, p.round, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     publish_export(std::move(e));
     last_round = p.round;
     uint32_t missing = 0;
@@ -533,8 +543,13 @@ struct AgentNode::Impl {
       apply_episode_start();
       heartbeat(false);
       if (episode_started && !told_waiting && seconds_since(last_perception) > 5.0) {
-        log("no perception for 5 s: waiting for the coordinator");
+        log("no perception for 5 s: waiting for the coordinator (" + link_state() + ")");
         told_waiting = true;
+      }
+      if (!linked() && seconds_since(link_notice_at) > 0) {
+        log("not linked to a coordinator after " + std::to_string(static_cast<int>(seconds_since(joined_at))) + " s (" +
+            link_state() + ")");
+        link_notice_at = Clock::now() + std::chrono::seconds(kLinkNoticeS);
       }
       if (!pending || !episode_started) continue;
       if (pending->run != current_run) continue;  // a new coordinator's: wait for its episode start

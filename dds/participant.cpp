@@ -3,6 +3,7 @@
 #include "dds/security.hpp"
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
@@ -163,8 +164,21 @@ void use_lossy_transport(fdds::DomainParticipantQos& qos, uint32_t percent) {
 
 }  // namespace
 
+// Counts the remote participants this one knows (Fast DDS calls it from its discovery thread).
+struct Participant::DiscoveryCount : public fdds::DomainParticipantListener {
+  std::atomic<int> known{0};
+  void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using S = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+    if (info.status == S::DISCOVERED_PARTICIPANT) ++known;
+    if (info.status == S::REMOVED_PARTICIPANT || info.status == S::DROPPED_PARTICIPANT) --known;
+  }
+};
+
+int Participant::remote_participants() const { return discovery_->known.load(); }
+
 Participant::Participant(const config::DdsConfig& cfg, const std::string& name, const std::string& identity,
-                         bool shared_memory) {
+                         bool shared_memory)
+    : discovery_(std::make_unique<DiscoveryCount>()) {
   domain_ = effective_domain(cfg);
   const std::string xml = profiles_path(cfg);
   auto* factory = fdds::DomainParticipantFactory::get_instance();
@@ -195,7 +209,8 @@ Participant::Participant(const config::DdsConfig& cfg, const std::string& name, 
     for (const auto& [key, value] : security_properties(files)) qos.properties().properties().emplace_back(key, value);
   }
   qos.name(name);
-  participant_ = factory->create_participant(domain_, qos);
+  // No status callbacks reach the listener (the mask): only participant discovery, which is not masked.
+  participant_ = factory->create_participant(domain_, qos, discovery_.get(), fdds::StatusMask::none());
   if (participant_ == nullptr)
     throw DdsError("cannot create DDS participant '" + name + "' on domain " + std::to_string(domain_) +
                    " with profile '" + profile_name_ + "'" +

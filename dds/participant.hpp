@@ -85,6 +85,9 @@ class Participant {
   const std::string& identity() const { return identity_; }
   // "profile local", or "profile local, DDS-Security as agent-3 (CN=agent-3,O=firl)", for logs.
   std::string describe() const;
+  // Remote participants discovered and not (yet) removed or dropped: for the logs of a process
+  // whose endpoints do not match (is discovery at fault, or the other side's endpoints?).
+  int remote_participants() const;
 
   // A publisher / subscriber of its own in one DDS partition (`topic` only names it in errors).
   // Throws DdsError; the caller deletes it with get()->delete_publisher / delete_subscriber.
@@ -102,6 +105,8 @@ class Participant {
   std::string profile_name_;
   std::string identity_;
   std::string subject_;
+  struct DiscoveryCount;
+  std::unique_ptr<DiscoveryCount> discovery_;  // outlives participant_ (declared before it)
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

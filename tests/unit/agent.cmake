@@ -6,3 +6,6 @@ firl_unit_test(test_field
 firl_unit_test(test_agent_core
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_agent_core.cpp
   LIBS firl_agent firl_policy)
+firl_unit_test(test_export_resend
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_export_resend.cpp
+  LIBS firl_agent)
