@@ -87,7 +87,8 @@ int main(int argc, char** argv) {
   }
   const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const char* blas = std::getenv("OPENBLAS_NUM_THREADS");
-  std::printf("firl C++ dense%s: %.1f updates/s (%.2f ms), torch threads %d, OPENBLAS_NUM_THREADS %s, loss %.4f\n",
-              cache ? " + target cache" : "", iters / dt, 1e3 * dt / iters, threads, blas ? blas : "unset", loss);
+  std::printf("firl C++ dense%s: %.1f updates/s (%.2f ms), torch threads %d, OPENBLAS_NUM_THREADS %s (%s), loss %.4f\n",
+              cache ? " + target cache" : "", iters / dt, 1e3 * dt / iters, threads, blas ? blas : "unset",
+              firl::learner::blas_description().c_str(), loss);
   return 0;
 }

@@ -2,6 +2,7 @@
 # DQN updates/s of firl's learner beside the Python PyTorch peers of ../shared/peers, in one run:
 # the peers (dense batched, torch threads {1,2} x OPENBLAS_NUM_THREADS {1,2}; edge-list) and
 # bench_learner (torch threads {1,2} x OpenBLAS {1,2}, with and without the target cache).
+# With OPENBLAS_CORETYPE set, the best ones also run with OpenBLAS's own kernels ('own').
 # Every configuration runs REPEATS times (default 3), interleaved, so that a burst of load hits
 # all of them alike; the table gives each one's median and the ratio of medians to the dense peer
 # in its best configuration measured in this run.
@@ -30,6 +31,18 @@ for blas in 1 2; do
     add "C++ dense no cache torch=$tt blas=$blas" "OPENBLAS_NUM_THREADS=$blas $bin --torch-threads $tt --no-cache"
   done
 done
+# An environment that names OpenBLAS's kernels (these machines set OPENBLAS_CORETYPE=Haswell) also
+# gets the best configurations with OpenBLAS's own choice for the CPU, peers and firl alike.
+if [[ -n "${OPENBLAS_CORETYPE:-}" ]]; then
+  own="env -u OPENBLAS_CORETYPE"
+  for tt in 1 2; do
+    add "python dense       torch=$tt blas=1 own" "$own OPENBLAS_NUM_THREADS=1 $py $peers/pytorch_dqn_dense.py $tt"
+  done
+  add "python dense       torch=1 blas=2 own" "$own OPENBLAS_NUM_THREADS=2 $py $peers/pytorch_dqn_dense.py 1"
+  for blas in 1 2; do
+    add "C++ dense+cache    torch=1 blas=$blas own" "$own OPENBLAS_NUM_THREADS=$blas $bin --torch-threads 1"
+  done
+fi
 
 declare -A samples
 echo "running ${#names[@]} configurations x $repeats, interleaved (load at start: $(cut -d' ' -f1-3 /proc/loadavg))..." >&2
@@ -57,3 +70,7 @@ for i in "${!names[@]}"; do
 done
 echo "(x dense peer: ratio of medians to the best dense peer, $dense_name = $dense updates/s, in this run;"
 echo " batch 32 graphs x 25 nodes, hidden 256; $(nproc) cores; load at end: $(cut -d' ' -f1-3 /proc/loadavg))"
+if [[ -n "${OPENBLAS_CORETYPE:-}" ]]; then
+  echo "(OpenBLAS kernels: OPENBLAS_CORETYPE=$OPENBLAS_CORETYPE from the environment; rows ending in 'own': unset,"
+  echo " OpenBLAS's own choice: $(env -u OPENBLAS_CORETYPE OPENBLAS_NUM_THREADS=1 "$bin" --iters 1 2>/dev/null | sed -n 's/.*(OpenBLAS, \([A-Za-z0-9]*\) kernels.*/\1/p'))"
+fi

@@ -111,7 +111,8 @@ struct LearnerNode::Impl {
         std::to_string(cfg.learner.buffer) + ", batch " + std::to_string(cfg.learner.batch) + ", gamma " +
         std::to_string(cfg.learner.gamma) + ", lr " + std::to_string(cfg.learner.lr) + ", target sync " +
         std::to_string(cfg.learner.target_sync) + ", weights every " + std::to_string(cfg.learner.weights_every) +
-        ", threads " + std::to_string(cfg.learner.threads) + ", seed " + std::to_string(cfg.seed) +
+        ", threads " + std::to_string(cfg.learner.threads) + " (" + blas_description() + "), seed " +
+        std::to_string(cfg.seed) +
         (cfg.learner.deterministic ? ", deterministic" : ", free-running"));
     status("ready");
   }
