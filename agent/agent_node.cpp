@@ -14,6 +14,7 @@
 
 #include "agent/agent_core.hpp"
 #include "agent/export_resend.hpp"
+#include "agent/export_scope.hpp"
 #include "agent/field_following.hpp"
 #include "agent/firl_program.hpp"
 #include "agent/learned_policy.hpp"
@@ -121,8 +122,7 @@ struct AgentNode::Impl {
     if (wake) signal.notify();
   }
   // Export scope (dds.export_scope radio): the agents whose export partitions this agent
-  // subscribes to, sorted. Widened at once when the radio reaches someone new; narrowed only
-  // when more than kScopeSlack subscriptions are no longer needed (each change re-matches).
+  // subscribes to, sorted; when it changes: agent/export_scope.hpp.
   static constexpr size_t kScopeSlack = 8;
   std::vector<uint32_t> scope;
   uint64_t scope_changes = 0, rounds_run = 0;
@@ -137,12 +137,12 @@ struct AgentNode::Impl {
       if (n.id != id && n.id < cfg.world.num_agents()) want.push_back(n.id);
     std::sort(want.begin(), want.end());
     want.erase(std::unique(want.begin(), want.end()), want.end());
-    const bool missing = !std::includes(scope.begin(), scope.end(), want.begin(), want.end());
-    if (!missing && scope.size() <= want.size() + kScopeSlack) return;
+    std::optional<std::vector<uint32_t>> next = rescope(scope, std::move(want), kScopeSlack);
+    if (!next) return;
     std::vector<std::string> parts;
-    for (uint32_t u : want) parts.push_back(dds::export_partition(u));
+    for (uint32_t u : *next) parts.push_back(dds::export_partition(u));
     exports_in->set_partitions(parts, dds::kNoExports);
-    scope = std::move(want);
+    scope = std::move(*next);
     ++scope_changes;
   }
 

@@ -9,3 +9,6 @@ firl_unit_test(test_agent_core
 firl_unit_test(test_export_resend
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_export_resend.cpp
   LIBS firl_agent)
+firl_unit_test(test_export_scope
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_export_scope.cpp
+  LIBS firl_agent)
