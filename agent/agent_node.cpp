@@ -590,6 +590,7 @@ struct AgentNode::Impl {
 AgentNode::AgentNode(NodeOptions opt) : impl_(std::make_unique<Impl>(std::move(opt))) {}
 AgentNode::~AgentNode() = default;
 int AgentNode::run() { return impl_->run(); }
+bool AgentNode::shut_down_by_coordinator() const { return impl_->shutdown; }
 void AgentNode::stop() {
   impl_->stopping = true;
   impl_->signal.stop();

@@ -36,6 +36,8 @@ class AgentNode {
   // Runs until stop() or a shutdown control message. Returns the process exit code.
   int run();
   void stop();
+  // run() ended on the coordinator's shutdown (not on stop()).
+  bool shut_down_by_coordinator() const;
 
  private:
   struct Impl;

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cstdio>
+#include <cstdlib>
 
 #include "agent/agent_node.hpp"
 #include "config/config.hpp"
@@ -59,6 +60,16 @@ int main(int argc, char** argv) {
     if (stop_requested) node.stop();
     const int rc = node.run();
     node_ptr = nullptr;
+    // On the coordinator's shutdown the whole swarm leaves at once, and Fast DDS 2.9.1 can abort a
+    // process that tears its participant down then (PDP.cpp:1140, `GUID_t::unknown() !=
+    // remote_participant->m_guid`: a lease check meeting a participant being removed; 4 of 100
+    // agents at N = 100, bench/README.md). The agent's work is done and its last messages
+    // acknowledged (run() waited for that): it leaves without the teardown, and the others drop
+    // it when its lease (10 s) expires.
+    if (node.shut_down_by_coordinator()) {
+      std::fflush(nullptr);
+      std::_Exit(rc);
+    }
     return rc;
   } catch (const firl::config::ConfigError& e) {
     std::fprintf(stderr, "firl-agent: %s\n", e.what());

@@ -49,7 +49,18 @@ run_one() {  # n mode profile scope
   local dds="{export_scope: $scope, profile: $profile}"
   if [[ $profile == discovery-server ]]; then
     local port=$(( 12000 + domain ))
-    fast-discovery-server -i 0 -l 127.0.0.1 -p "$port" > "$dir/server.log" 2>&1 & server_pid=$!
+    # Its own profile, UDP on 127.0.0.1 only: with -l alone it opens sockets on every interface.
+    cat > "$dir/server.xml" <<'XML'
+<?xml version="1.0" encoding="UTF-8" ?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"><profiles>
+  <transport_descriptors><transport_descriptor><transport_id>udp_loopback</transport_id><type>UDPv4</type>
+    <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList></transport_descriptor></transport_descriptors>
+  <participant profile_name="server" is_default_profile="true"><rtps><useBuiltinTransports>false</useBuiltinTransports>
+    <userTransports><transport_id>udp_loopback</transport_id></userTransports>
+    <builtin><discovery_config><discoveryProtocol>SERVER</discoveryProtocol></discovery_config></builtin></rtps></participant>
+</profiles></dds>
+XML
+    fast-discovery-server -i 0 -l 127.0.0.1 -p "$port" -x "$dir/server.xml" > "$dir/server.log" 2>&1 & server_pid=$!
     dds="{export_scope: $scope, profile: discovery-server, server: \"127.0.0.1:$port\", interfaces: [127.0.0.1]}"
   fi
   cat > "$dir/swarm.yaml" <<YAML

@@ -6,6 +6,8 @@
 //   record / replay / rederive   MCAP recordings of the swarm's topics (recorder/)
 //   view / pictures    live browser view of a swarm; pictures and animation of an episode (viewer/)
 #include <CLI/CLI.hpp>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -149,8 +151,35 @@ class Progress {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
 
-// launch.discovery_server: the fast-discovery-server command for dds.server ("" when not asked).
-std::vector<std::string> discovery_server_command(const config::Config& cfg) {
+// fast-discovery-server's own profile: UDP on `address` only. With `-l ADDRESS` alone the server
+// still opens sockets on every interface (seen here: one bound to the external 192.0.2.2, three
+// to 0.0.0.0); with this file, only on ADDRESS.
+std::string discovery_server_profile(const std::string& address) {
+  return "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n"
+         "<!-- written by firl launch for fast-discovery-server -x: UDP on " + address + " only -->\n"
+         "<dds xmlns=\"http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles\">\n"
+         "  <profiles>\n"
+         "    <transport_descriptors>\n"
+         "      <transport_descriptor>\n"
+         "        <transport_id>firl_server_udp</transport_id>\n"
+         "        <type>UDPv4</type>\n"
+         "        <interfaceWhiteList><address>" + address + "</address></interfaceWhiteList>\n"
+         "      </transport_descriptor>\n"
+         "    </transport_descriptors>\n"
+         "    <participant profile_name=\"firl-discovery-server\" is_default_profile=\"true\">\n"
+         "      <rtps>\n"
+         "        <useBuiltinTransports>false</useBuiltinTransports>\n"
+         "        <userTransports><transport_id>firl_server_udp</transport_id></userTransports>\n"
+         "        <builtin><discovery_config><discoveryProtocol>SERVER</discoveryProtocol></discovery_config></builtin>\n"
+         "      </rtps>\n"
+         "    </participant>\n"
+         "  </profiles>\n"
+         "</dds>\n";
+}
+
+// launch.discovery_server: the fast-discovery-server command for dds.server ("" when not asked);
+// its profile goes to DIR/discovery_server.xml.
+std::vector<std::string> discovery_server_command(const config::Config& cfg, const std::string& dir) {
   if (!cfg.launch.discovery_server) return {};
   const std::string where = (cfg.source.empty() ? std::string("config") : cfg.source) + ": launch.discovery_server: ";
   if (cfg.dds.profile != config::Profile::kDiscoveryServer)
@@ -172,7 +201,14 @@ std::vector<std::string> discovery_server_command(const config::Config& cfg) {
   if (exe.empty())
     throw std::runtime_error(where + "fast-discovery-server is not on PATH (Debian package fastdds-tools; "
                              "scripts/install_deps.sh installs it)");
-  return {exe, "-i", "0", "-l", cfg.dds.server.substr(0, colon), "-p", port};
+  const std::string address = cfg.dds.server.substr(0, colon);
+  in_addr parsed{};
+  if (::inet_pton(AF_INET, address.c_str(), &parsed) != 1)
+    throw std::runtime_error(where + "dds.server must name the server by its IPv4 address, got '" + address + "'");
+  fs::create_directories(dir);
+  const std::string profile = dir + "/discovery_server.xml";
+  write_text(profile, discovery_server_profile(address));
+  return {exe, "-i", "0", "-l", address, "-p", port, "-x", profile};
 }
 
 // The swarm of one run folder: its config file and processes.
@@ -186,7 +222,7 @@ launch::SwarmPlan plan_for(const config::Config& cfg, const std::string& dir, bo
   plan.num_agents = cfg.world.num_agents();
   plan.max_restarts = cfg.launch.max_restarts;
   plan.security = cfg.dds.security.enabled;
-  plan.discovery_server = discovery_server_command(cfg);
+  plan.discovery_server = discovery_server_command(cfg, dir);
   return plan;
 }
 

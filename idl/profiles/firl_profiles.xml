@@ -41,6 +41,10 @@
          rounds/s with shared memory + UDP, 105.2 with UDP alone; a training 6.61 s an episode
          against 5.25 s, same episodes; bench/README.md). `local-shm` below is the former
          default, shared memory + UDP on 127.0.0.1 (`dds.profile: local-shm`). -->
+    <!-- Every profile: mutation_tries 1000 (Fast DDS's default 100). A participant takes the first
+         free unicast port from its participant id's on, and tries this many: with the default, the
+         101st participant of a host and domain found none, knew no one and was known by no one
+         (N = 200: 99 agents stayed alone for 240 s; Fast-DDS#6359, #6383). -->
     <participant profile_name="local" is_default_profile="true">
       <rtps>
         <useBuiltinTransports>false</useBuiltinTransports>
@@ -48,6 +52,7 @@
           <transport_id>firl_udp_loopback</transport_id>
         </userTransports>
         <builtin>
+          <mutation_tries>1000</mutation_tries>
           <discovery_config>
             <leaseDuration><sec>10</sec></leaseDuration>
             <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
@@ -64,6 +69,7 @@
           <transport_id>firl_udp_loopback</transport_id>
         </userTransports>
         <builtin>
+          <mutation_tries>1000</mutation_tries>
           <discovery_config>
             <leaseDuration><sec>10</sec></leaseDuration>
             <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
@@ -79,6 +85,7 @@
           <transport_id>firl_udp_loopback</transport_id>
         </userTransports>
         <builtin>
+          <mutation_tries>1000</mutation_tries>
           <discovery_config>
             <leaseDuration><sec>10</sec></leaseDuration>
             <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
@@ -94,6 +101,7 @@
           <transport_id>firl_udp_network</transport_id>
         </userTransports>
         <builtin>
+          <mutation_tries>1000</mutation_tries>
           <discovery_config>
             <leaseDuration><sec>10</sec></leaseDuration>
             <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
@@ -110,6 +118,7 @@
           <transport_id>firl_udp_network</transport_id>
         </userTransports>
         <builtin>
+          <mutation_tries>1000</mutation_tries>
           <discovery_config>
             <discoveryProtocol>CLIENT</discoveryProtocol>
             <leaseDuration><sec>10</sec></leaseDuration>

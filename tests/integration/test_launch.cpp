@@ -11,6 +11,8 @@
 #include <fstream>
 #include <regex>
 #include <set>
+#include <sstream>
+#include <vector>
 
 #include "harness.hpp"
 
@@ -35,6 +37,38 @@ std::set<pid_t> children_of(pid_t parent) {
     pid_t ppid;
     rest >> state >> ppid;
     if (ppid == parent && state != 'Z') out.insert(static_cast<pid_t>(std::stol(name)));
+  }
+  return out;
+}
+
+// The local addresses ("127.0.0.1:12136") of the UDP sockets process `pid` holds, from
+// /proc/PID/fd and /proc/net/udp{,6}.
+std::vector<std::string> udp_addresses(pid_t pid) {
+  std::set<std::string> inodes;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec)) {
+    const std::string target = std::filesystem::read_symlink(e.path(), ec).string();
+    if (target.rfind("socket:[", 0) == 0) inodes.insert(target.substr(8, target.size() - 9));
+  }
+  std::vector<std::string> out;
+  for (const char* table : {"/proc/net/udp", "/proc/net/udp6"}) {
+    std::ifstream in(table);
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      std::istringstream f(line);
+      std::string slot, local, remote, st, queues, tr, retr, uid, timeout, inode;
+      f >> slot >> local >> remote >> st >> queues >> tr >> retr >> uid >> timeout >> inode;
+      if (!inodes.count(inode)) continue;
+      const auto colon = local.find(':');
+      if (colon != 8) {  // IPv6: named as it is
+        out.push_back("[" + local + "]");
+        continue;
+      }
+      const unsigned long a = std::stoul(local.substr(0, 8), nullptr, 16), port = std::stoul(local.substr(9), nullptr, 16);
+      out.push_back(std::to_string(a & 255) + "." + std::to_string((a >> 8) & 255) + "." + std::to_string((a >> 16) & 255) +
+                    "." + std::to_string(a >> 24) + ":" + std::to_string(port));
+    }
   }
   return out;
 }
@@ -193,6 +227,12 @@ TEST(Launch, StartsItsDiscoveryServerAndWaitsForTheRecorder) {
       },
       std::chrono::seconds(20)))
       << slurp(dir + "/firl.log");
+  // The network rule: the server's sockets are on 127.0.0.1 only (its profile, discovery_server.xml;
+  // with `-l 127.0.0.1` alone it also opened sockets on 0.0.0.0 and on the external interface).
+  std::vector<std::string> sockets;
+  EXPECT_TRUE(eventually([&] { return (sockets = udp_addresses(server)).size() >= 2; }, std::chrono::seconds(10)));
+  for (const auto& a : sockets) EXPECT_EQ(a.rfind("127.0.0.1:", 0), 0u) << "discovery server socket on " << a;
+  EXPECT_NE(std::find(sockets.begin(), sockets.end(), "127.0.0.1:12136"), sockets.end());
   ASSERT_TRUE(firl.wait(std::chrono::seconds(120))) << slurp(dir + "/firl.log");
   EXPECT_EQ(firl.status(), 0) << slurp(dir + "/firl.log");
   const std::string coordinator = slurp(dir + "/run/logs/coordinator.log");
