@@ -590,7 +590,9 @@ struct AgentNode::Impl {
 AgentNode::AgentNode(NodeOptions opt) : impl_(std::make_unique<Impl>(std::move(opt))) {}
 AgentNode::~AgentNode() = default;
 int AgentNode::run() { return impl_->run(); }
-bool AgentNode::shut_down_by_coordinator() const { return impl_->shutdown; }
+bool AgentNode::may_skip_teardown() const {
+  return impl_->shutdown && impl_->participant && impl_->participant->profile_name() != "local-shm";
+}
 void AgentNode::stop() {
   impl_->stopping = true;
   impl_->signal.stop();

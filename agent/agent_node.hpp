@@ -36,8 +36,10 @@ class AgentNode {
   // Runs until stop() or a shutdown control message. Returns the process exit code.
   int run();
   void stop();
-  // run() ended on the coordinator's shutdown (not on stop()).
-  bool shut_down_by_coordinator() const;
+  // run() ended on the coordinator's shutdown (not on stop()), over a profile without shared
+  // memory: the process may leave without Fast DDS's teardown (agent/main.cpp says why). With
+  // shared memory the teardown stays: it removes the process's segment files.
+  bool may_skip_teardown() const;
 
  private:
   struct Impl;
