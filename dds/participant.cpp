@@ -254,9 +254,9 @@ fdds::Subscriber* Participant::create_partition_subscriber(const std::string& pa
 }
 
 fdds::Topic* Participant::topic(const std::string& topic_name, fdds::TopicDataType* type_support) {
+  fdds::TypeSupport ts(type_support);  // owns it: freed here when the type is registered already
   std::lock_guard<std::mutex> lk(mu_);
   if (auto* desc = participant_->lookup_topicdescription(topic_name)) return static_cast<fdds::Topic*>(desc);
-  fdds::TypeSupport ts(type_support);
   if (participant_->find_type(ts.get_type_name()).empty()) {
     if (ts.register_type(participant_) != ReturnCode_t::RETCODE_OK)
       throw DdsError("cannot register DDS type " + ts.get_type_name());

@@ -95,7 +95,8 @@ class Participant {
   eprosima::fastdds::dds::Subscriber* create_partition_subscriber(const std::string& partition,
                                                                   const std::string& topic);
 
-  // The topic of that name, registering the type on first use. Thread-safe.
+  // The topic of that name, registering the type on first use; takes ownership of type_support
+  // (a new object per call). Thread-safe.
   eprosima::fastdds::dds::Topic* topic(const std::string& topic_name,
                                        eprosima::fastdds::dds::TopicDataType* type_support);
 
