@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Swarm benchmark: synchronous round rate with a fixed policy for N agent processes and
 # in-process, the time until all have discovered each other, exports received per agent per round
-# (scoped by the radio, and unscoped for comparison), CPU time, and peak RSS per agent process.
+# (scoped by the radio, and unscoped for comparison), CPU time (with the discovery server's, when
+# there is one), and peak RSS per agent process.
 # Prints one table. Every run uses its own DDS domain on loopback (and shared memory) only.
 #
 # Usage: bench/swarm_bench.sh [BUILD_DIR] [N ...]              (default N: 25 50 100 200)
 #   FIRL_BENCH_ROUNDS    rounds per run (default 200)
 #   FIRL_BENCH_ALL_NS    N also run with unscoped exports (default "25 100")
 #   FIRL_BENCH_PROFILE   local (default: loopback UDP) | local-shm (shared memory + loopback
-#                        UDP) | discovery-server (starts fast-discovery-server on 127.0.0.1,
+#                        UDP) | discovery-server (firl launch starts fast-discovery-server on 127.0.0.1,
 #                        loopback UDP only) | both (local, discovery-server) | all three
 #   FIRL_BENCH_POLICY    random (default: the lattice density stays put, so neighbourhoods keep
 #                        their size as N grows) | field-following (the swarm gathers on the phenomenon)
@@ -31,9 +32,6 @@ case "${FIRL_BENCH_PROFILE:-local}" in
   *) echo "FIRL_BENCH_PROFILE: expected local, local-shm, discovery-server, both or all, got '${FIRL_BENCH_PROFILE}'" >&2; exit 2 ;;
 esac
 domain=$(( 212 + $$ % 10 ))  # 213-232 with the increments; tests use up to 211 (view browser)
-server_pid=""
-cleanup() { [[ -n "$server_pid" ]] && kill "$server_pid" 2>/dev/null || true; }
-trap cleanup EXIT
 
 printf "machine: %s, %s cores, %s; policy %s, %s rounds per run\n" "$(uname -r)" "$(nproc)" \
   "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')" "$POLICY" "$ROUNDS"
@@ -47,21 +45,10 @@ run_one() {  # n mode profile scope
   domain=$((domain + 1))
   local dir="$OUT/n${n}_${mode}_${profile}_${scope}"; mkdir -p "$dir"
   local dds="{export_scope: $scope, profile: $profile}"
-  if [[ $profile == discovery-server ]]; then
-    local port=$(( 12000 + domain ))
-    # Its own profile, UDP on 127.0.0.1 only: with -l alone it opens sockets on every interface.
-    cat > "$dir/server.xml" <<'XML'
-<?xml version="1.0" encoding="UTF-8" ?>
-<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"><profiles>
-  <transport_descriptors><transport_descriptor><transport_id>udp_loopback</transport_id><type>UDPv4</type>
-    <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList></transport_descriptor></transport_descriptors>
-  <participant profile_name="server" is_default_profile="true"><rtps><useBuiltinTransports>false</useBuiltinTransports>
-    <userTransports><transport_id>udp_loopback</transport_id></userTransports>
-    <builtin><discovery_config><discoveryProtocol>SERVER</discoveryProtocol></discovery_config></builtin></rtps></participant>
-</profiles></dds>
-XML
-    fast-discovery-server -i 0 -l 127.0.0.1 -p "$port" -x "$dir/server.xml" > "$dir/server.log" 2>&1 & server_pid=$!
-    dds="{export_scope: $scope, profile: discovery-server, server: \"127.0.0.1:$port\", interfaces: [127.0.0.1]}"
+  local server=""
+  if [[ $profile == discovery-server ]]; then  # firl launch starts the server (held to 127.0.0.1)
+    dds="{export_scope: $scope, profile: discovery-server, server: \"127.0.0.1:$(( 12000 + domain ))\", interfaces: [127.0.0.1]}"
+    server=", discovery_server: true"
   fi
   cat > "$dir/swarm.yaml" <<YAML
 world: {lattice_rows: $rows, lattice_cols: $cols}
@@ -69,11 +56,10 @@ episode: {rounds: $ROUNDS, episodes: 1}
 agent: {policy: $POLICY, export_deadline_ms: 5000}
 coordinator: {discovery_timeout_s: $DISC, decision_deadline_ms: 10000}
 dds: $dds
-launch: {mode: eval, agents: $mode, out: $dir/run, max_restarts: 0}
+launch: {mode: eval, agents: $mode, out: $dir/run, max_restarts: 0$server}
 YAML
   local ok=1
   FIRL_DOMAIN=$domain /usr/bin/time -f "%U %S" -o "$dir/time" "$BIN/firl" launch "$dir/swarm.yaml" > "$dir/launch.log" 2>&1 || ok=0
-  cleanup; server_pid=""
   local cpu; cpu=$(tail -1 "$dir/time" 2>/dev/null | awk '{printf "%.1f", $1 + $2}' || echo -)
   local disc; disc=$(grep -ho "present after [0-9.]*" "$dir/run/logs/coordinator.log" 2>/dev/null | awk '{printf "%.2f", $3}' || true)
   if [[ $ok == 0 || ! -s "$dir/run/episodes.csv" ]]; then
