@@ -123,7 +123,6 @@ struct AgentNode::Impl {
   }
   // Export scope (dds.export_scope radio): the agents whose export partitions this agent
   // subscribes to, sorted; when it changes: agent/export_scope.hpp.
-  static constexpr size_t kScopeSlack = 8;
   std::vector<uint32_t> scope;
   uint64_t scope_changes = 0, rounds_run = 0;
 
@@ -137,7 +136,7 @@ struct AgentNode::Impl {
       if (n.id != id && n.id < cfg.world.num_agents()) want.push_back(n.id);
     std::sort(want.begin(), want.end());
     want.erase(std::unique(want.begin(), want.end()), want.end());
-    std::optional<std::vector<uint32_t>> next = rescope(scope, std::move(want), kScopeSlack);
+    std::optional<std::vector<uint32_t>> next = rescope(scope, std::move(want), cfg.dds.export_slack);
     if (!next) return;
     std::vector<std::string> parts;
     for (uint32_t u : *next) parts.push_back(dds::export_partition(u));

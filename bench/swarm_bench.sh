@@ -6,7 +6,10 @@
 # Prints one table. Every run uses its own DDS domain on loopback (and shared memory) only.
 #
 # Usage: bench/swarm_bench.sh [BUILD_DIR] [N ...]              (default N: 25 50 100 200)
-#   FIRL_BENCH_ROUNDS    rounds per run (default 200)
+#   FIRL_BENCH_ROUNDS    rounds per episode (default 200)
+#   FIRL_BENCH_EPISODES  episodes per run (default 2): rounds/s is the first episode's, from round
+#                        0 (its first rounds wait for the last matches); steady_r/s the median of
+#                        the later episodes' (the swarm is linked; each starts with an episode start)
 #   FIRL_BENCH_ALL_NS    N also run with unscoped exports (default "25 100")
 #   FIRL_BENCH_PROFILE   local (default: loopback UDP) | local-shm (shared memory + loopback
 #                        UDP) | discovery-server (firl launch starts fast-discovery-server on 127.0.0.1,
@@ -23,6 +26,8 @@ NS=("$@"); [[ ${#NS[@]} -eq 0 ]] && NS=(25 50 100 200)
 BIN="$(cd "$BUILD/bin" && pwd)"
 OUT=$(mktemp -d /tmp/firl-swarm-bench.XXXXXX)
 ROUNDS="${FIRL_BENCH_ROUNDS:-200}"
+EPISODES="${FIRL_BENCH_EPISODES:-2}"
+[[ $EPISODES =~ ^[1-9][0-9]*$ ]] || { echo "FIRL_BENCH_EPISODES: expected a positive integer, got '$EPISODES'" >&2; exit 2; }
 ALL_NS=" ${FIRL_BENCH_ALL_NS:-25 100} "
 POLICY="${FIRL_BENCH_POLICY:-random}"
 DISC="${FIRL_BENCH_DISCOVERY_S:-120}"
@@ -33,10 +38,11 @@ case "${FIRL_BENCH_PROFILE:-local}" in
 esac
 domain=$(( 212 + $$ % 10 ))  # 213-232 with the increments; tests use up to 211 (view browser)
 
-printf "machine: %s, %s cores, %s; policy %s, %s rounds per run\n" "$(uname -r)" "$(nproc)" \
-  "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')" "$POLICY" "$ROUNDS"
-printf "%-5s %-10s %-16s %-6s %11s %10s %14s %13s %10s %9s\n" "N" "mode" "profile" "scope" "discovery_s" \
-  "rounds/s" "ms/round/agent" "exports/agent" "agent_MB" "cpu_s"
+printf "machine: %s, %s cores, %s; policy %s, %s episodes x %s rounds per run\n" "$(uname -r)" "$(nproc)" \
+  "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')" "$POLICY" "$EPISODES" "$ROUNDS"
+FMT="%-5s %-10s %-16s %-6s %11s %10s %10s %14s %13s %10s %9s"
+printf "$FMT\n" "N" "mode" "profile" "scope" "discovery_s" "rounds/s" "steady_r/s" "ms/round/agent" "exports/agent" \
+  "agent_MB" "cpu_s"
 
 run_one() {  # n mode profile scope
   local n=$1 mode=$2 profile=$3 scope=$4
@@ -52,7 +58,7 @@ run_one() {  # n mode profile scope
   fi
   cat > "$dir/swarm.yaml" <<YAML
 world: {lattice_rows: $rows, lattice_cols: $cols}
-episode: {rounds: $ROUNDS, episodes: 1}
+episode: {rounds: $ROUNDS, episodes: $EPISODES}
 agent: {policy: $POLICY, export_deadline_ms: 5000}
 coordinator: {discovery_timeout_s: $DISC, decision_deadline_ms: 10000}
 dds: $dds
@@ -63,19 +69,22 @@ YAML
   local cpu; cpu=$(tail -1 "$dir/time" 2>/dev/null | awk '{printf "%.1f", $1 + $2}' || echo -)
   local disc; disc=$(grep -ho "present after [0-9.]*" "$dir/run/logs/coordinator.log" 2>/dev/null | awk '{printf "%.2f", $3}' || true)
   if [[ $ok == 0 || ! -s "$dir/run/episodes.csv" ]]; then
-    printf "%-5s %-10s %-16s %-6s %11s %10s %14s %13s %10s %9s   failed: %s\n" "$n" "$mode" "$profile" "$scope" \
-      "${disc:-none}" - - - - "$cpu" "$(tail -1 "$dir/run/logs/coordinator.log" 2>/dev/null | cut -c1-90)"
+    printf "$FMT   failed: %s\n" "$n" "$mode" "$profile" "$scope" "${disc:-none}" - - - - - "$cpu" \
+      "$(tail -1 "$dir/run/logs/coordinator.log" 2>/dev/null | cut -c1-90)"
     return
   fi
-  local wall; wall=$(awk -F, 'NR==2 {print $10}' "$dir/run/episodes.csv")
+  local wall steady  # episodes.csv: wall_s is column 10; the first episode, then the median of the others
+  wall=$(awk -F, 'NR==2 {print $10}' "$dir/run/episodes.csv")
+  steady=$(awk -F, -v R="$ROUNDS" 'NR>2 && $10 > 0 {print R / $10}' "$dir/run/episodes.csv" | sort -g |
+           awk '{a[NR]=$1} END {if (NR) printf "%.1f", (NR % 2 ? a[(NR+1)/2] : (a[NR/2] + a[NR/2+1]) / 2); else print "-"}')
   local rss heard
   rss=$(grep -ho "peak RSS [0-9]*" "$dir"/run/logs/agent_*.log 2>/dev/null | awk '{print $3}' | sort -n |
         awk '{a[NR]=$1} END {if (NR) print a[int((NR+1)/2)]; else print "-"}' || true)
   heard=$(grep -ho "exports heard [0-9.]*" "$dir"/run/logs/agent_*.log 2>/dev/null | awk '{print $3}' | sort -n |
           awk '{a[NR]=$1} END {if (NR) printf "%.1f", a[int((NR+1)/2)]; else print "-"}' || true)
   awk -v n="$n" -v m="$mode" -v p="$profile" -v s="$scope" -v w="$wall" -v d="${disc:--}" -v r="$rss" -v h="$heard" \
-      -v R="$ROUNDS" -v c="$cpu" \
-    'BEGIN {printf "%-5s %-10s %-16s %-6s %11s %10.1f %14.3f %13s %10s %9s\n", n, m, p, s, d, R / w, 1000 * w / R / n, h, r, c}'
+      -v R="$ROUNDS" -v c="$cpu" -v st="$steady" -v f="$FMT" \
+    'BEGIN {printf f "\n", n, m, p, s, d, sprintf("%.1f", R / w), st, sprintf("%.3f", 1000 * w / R / n), h, r, c}'
 }
 
 for n in "${NS[@]}"; do
@@ -85,5 +94,6 @@ for n in "${NS[@]}"; do
   done
   run_one "$n" inproc local radio
 done
-echo "(exports/agent: median over agents of exports received per round; agent_MB: median peak RSS;"
+echo "(rounds/s and ms/round/agent: the first episode, from round 0; steady_r/s: median of the later episodes;"
+echo " exports/agent: median over agents of exports received per round; agent_MB: median peak RSS;"
 echo " cpu_s: user+sys of the whole run including discovery; logs in $OUT)"

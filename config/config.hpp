@@ -131,6 +131,8 @@ struct DdsConfig {
   ExportScope export_scope = ExportScope::kRadio;
   double export_margin = 100.0;        // metres beyond comm_range an agent already listens to: two
                                        // agents at 10 m/s close 100 m in 5 rounds, time to re-match
+  uint32_t export_slack = 8;           // subscriptions an agent keeps beyond those it wants before it
+                                       // narrows its scope (agent/export_scope.hpp)
   SecurityConfig security;             // DDS-Security (authentication, access control, encryption)
 };
 

@@ -279,6 +279,7 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
   dds.choice<ExportScope>("export_scope", cfg.dds.export_scope,
                           {{"radio", ExportScope::kRadio}, {"all", ExportScope::kAll}});
   dds.nonneg("export_margin", cfg.dds.export_margin);
+  dds.integer("export_slack", cfg.dds.export_slack, 0, 100000);
   YAML::Node sec_node = dds.raw("security");
   Section sec(sec_node, file, "dds.security");
   SecurityConfig& sc = cfg.dds.security;
@@ -507,6 +508,7 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "test_drop_percent" << YAML::Value << c.dds.test_drop_percent;
   e << YAML::Key << "export_scope" << YAML::Value << to_string(c.dds.export_scope);
   e << YAML::Key << "export_margin" << YAML::Value << c.dds.export_margin;
+  e << YAML::Key << "export_slack" << YAML::Value << c.dds.export_slack;
   const SecurityConfig& sc = c.dds.security;
   e << YAML::Key << "security" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "enabled" << YAML::Value << sc.enabled;

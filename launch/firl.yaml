@@ -60,6 +60,7 @@ dds:
   domain: 0             # FIRL_DOMAIN overrides
   export_scope: radio   # radio: hear only agents within comm_range + export_margin | all
   export_margin: 100    # metres
+  export_slack: 8       # subscriptions kept beyond those wanted before the scope narrows
 coordinator:
   decision_deadline_ms: 500
   discovery_timeout_s: 30

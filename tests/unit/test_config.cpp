@@ -74,6 +74,7 @@ TEST(Config, BadValuesAreRejectedWithWhatIsAllowed) {
   EXPECT_NE(error_of("dds:\n  export_scope: cell\n").find("key 'export_scope': expected one of radio|all, got 'cell'"),
             std::string::npos);
   EXPECT_NE(error_of("dds:\n  export_margin: -1\n").find("key 'export_margin'"), std::string::npos);
+  EXPECT_NE(error_of("dds:\n  export_slack: -2\n").find("key 'export_slack'"), std::string::npos);
 }
 
 TEST(Config, ComplexKeyIsAConfigError) {
@@ -126,6 +127,8 @@ TEST(Config, YamlRoundTripKeepsEveryValue) {
   ASSERT_EQ(d.dds.interfaces.size(), 1u);
   EXPECT_EQ(d.dds.export_scope, ExportScope::kRadio);
   EXPECT_EQ(load_string(to_yaml(load_string("dds: {export_scope: all, export_margin: 40}\n"))).dds.export_margin, 40.0);
+  EXPECT_EQ(d.dds.export_slack, 8u);
+  EXPECT_EQ(load_string(to_yaml(load_string("dds: {export_slack: 2}\n"))).dds.export_slack, 2u);
 }
 
 TEST(Config, SecuritySectionIsReadAndValidated) {
