@@ -35,6 +35,7 @@ struct LearnerNode::Impl {
     uint32_t steps = 0;
     double coverage = 0, reward = 0, inside = 0, loss = 0;
     uint32_t losses = 0;
+    double update_s = 0;  // wall time in the updates, summed
     float epsilon = 0;
     bool closed = false;  // its last round came (and its row was written)
   } ep;
@@ -183,7 +184,9 @@ struct LearnerNode::Impl {
     if (cfg.learner.deterministic) status(kLearnerNext, next_version);
     // Train: one update per round (config) once the buffer holds a batch.
     for (uint32_t k = 0; k < cfg.learner.updates_per_round && trainer->ready(); ++k) {
+      const auto u0 = Clock::now();
       UpdateStats u = trainer->update();
+      ep.update_s += std::chrono::duration<double>(Clock::now() - u0).count();
       last_loss = u.loss;
       ep.loss += u.loss;
       ++ep.losses;
@@ -194,10 +197,12 @@ struct LearnerNode::Impl {
       publish_weights();
       write_episode_row();
       if ((s.episode + 1) % cfg.learner.checkpoint_every == 0) save_outputs();
-      char line[200];
-      std::snprintf(line, sizeof line, "episode %u: coverage %.3f reward %.3f loss %.4f updates %llu version %u",
-                    s.episode, ep.coverage / ep.steps, ep.reward / ep.steps, ep.losses ? ep.loss / ep.losses : 0.0,
-                    static_cast<unsigned long long>(trainer->updates()), trainer->version());
+      char line[240];
+      std::snprintf(line, sizeof line,
+                    "episode %u: coverage %.3f reward %.3f loss %.4f updates %llu (%.2f ms each) version %u", s.episode,
+                    ep.coverage / ep.steps, ep.reward / ep.steps, ep.losses ? ep.loss / ep.losses : 0.0,
+                    static_cast<unsigned long long>(trainer->updates()), ep.losses ? 1e3 * ep.update_s / ep.losses : 0.0,
+                    trainer->version());
       log(line);
     }
     if (trainer->version() != next_version)  // a bug: the coordinator asked the agents for another version
