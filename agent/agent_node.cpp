@@ -590,7 +590,7 @@ AgentNode::AgentNode(NodeOptions opt) : impl_(std::make_unique<Impl>(std::move(o
 AgentNode::~AgentNode() = default;
 int AgentNode::run() { return impl_->run(); }
 bool AgentNode::may_skip_teardown() const {
-  return impl_->shutdown && impl_->participant && impl_->participant->profile_name() != "local-shm";
+  return impl_->shutdown && impl_->participant && !impl_->participant->uses_shared_memory();
 }
 void AgentNode::stop() {
   impl_->stopping = true;

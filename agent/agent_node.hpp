@@ -36,7 +36,7 @@ class AgentNode {
   // Runs until stop() or a shutdown control message. Returns the process exit code.
   int run();
   void stop();
-  // run() ended on the coordinator's shutdown (not on stop()), over a profile without shared
+  // run() ended on the coordinator's shutdown (not on stop()), over transports without shared
   // memory: the process may leave without Fast DDS's teardown (agent/main.cpp says why). With
   // shared memory the teardown stays: it removes the process's segment files.
   bool may_skip_teardown() const;

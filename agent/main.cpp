@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
     // remote_participant->m_guid`: a lease check meeting a participant being removed; 4 of 100
     // agents at N = 100, bench/README.md). The agent's work is done and its last messages
     // acknowledged (run() waited for that): it leaves without the teardown, and the others drop
-    // it when its lease (10 s) expires. Not with shared memory (local-shm): its segment files
+    // it when its lease (10 s) expires. Not over shared memory (local-shm): its segment files
     // would stay behind.
     if (node.may_skip_teardown()) {
       std::fflush(nullptr);

@@ -44,6 +44,10 @@ FMT="%-5s %-10s %-16s %-6s %11s %10s %10s %14s %13s %10s %9s"
 printf "$FMT\n" "N" "mode" "profile" "scope" "discovery_s" "rounds/s" "steady_r/s" "ms/round/agent" "exports/agent" \
   "agent_MB" "cpu_s"
 
+median() {  # FORMAT: the median of the numbers on stdin (the lower one of an even count), or "-"
+  sort -g | awk -v f="$1" '{a[NR]=$1} END {if (NR) printf f, a[int((NR+1)/2)]; else print "-"}'
+}
+
 run_one() {  # n mode profile scope
   local n=$1 mode=$2 profile=$3 scope=$4
   local rows cols  # a square-ish lattice of exactly n agents
@@ -75,13 +79,10 @@ YAML
   fi
   local wall steady  # episodes.csv: wall_s is column 10; the first episode, then the median of the others
   wall=$(awk -F, 'NR==2 {print $10}' "$dir/run/episodes.csv")
-  steady=$(awk -F, -v R="$ROUNDS" 'NR>2 && $10 > 0 {print R / $10}' "$dir/run/episodes.csv" | sort -g |
-           awk '{a[NR]=$1} END {if (NR) printf "%.1f", (NR % 2 ? a[(NR+1)/2] : (a[NR/2] + a[NR/2+1]) / 2); else print "-"}')
+  steady=$(awk -F, -v R="$ROUNDS" 'NR>2 && $10 > 0 {print R / $10}' "$dir/run/episodes.csv" | median "%.1f")
   local rss heard
-  rss=$(grep -ho "peak RSS [0-9]*" "$dir"/run/logs/agent_*.log 2>/dev/null | awk '{print $3}' | sort -n |
-        awk '{a[NR]=$1} END {if (NR) print a[int((NR+1)/2)]; else print "-"}' || true)
-  heard=$(grep -ho "exports heard [0-9.]*" "$dir"/run/logs/agent_*.log 2>/dev/null | awk '{print $3}' | sort -n |
-          awk '{a[NR]=$1} END {if (NR) printf "%.1f", a[int((NR+1)/2)]; else print "-"}' || true)
+  rss=$(grep -ho "peak RSS [0-9]*" "$dir"/run/logs/agent_*.log 2>/dev/null | awk '{print $3}' | median "%s" || true)
+  heard=$(grep -ho "exports heard [0-9.]*" "$dir"/run/logs/agent_*.log 2>/dev/null | awk '{print $3}' | median "%.1f" || true)
   awk -v n="$n" -v m="$mode" -v p="$profile" -v s="$scope" -v w="$wall" -v d="${disc:--}" -v r="$rss" -v h="$heard" \
       -v R="$ROUNDS" -v c="$cpu" -v st="$steady" -v f="$FMT" \
     'BEGIN {printf f "\n", n, m, p, s, d, sprintf("%.1f", R / w), st, sprintf("%.3f", 1000 * w / R / n), h, r, c}'

@@ -10,6 +10,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastdds/rtps/transport/test_UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
@@ -209,6 +210,9 @@ Participant::Participant(const config::DdsConfig& cfg, const std::string& name, 
     for (const auto& [key, value] : security_properties(files)) qos.properties().properties().emplace_back(key, value);
   }
   qos.name(name);
+  shared_memory_ = qos.transport().use_builtin_transports;
+  for (const auto& t : qos.transport().user_transports)
+    if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) shared_memory_ = true;
   // No status callbacks reach the listener (the mask): only participant discovery, which is not masked.
   participant_ = factory->create_participant(domain_, qos, discovery_.get(), fdds::StatusMask::none());
   if (participant_ == nullptr)

@@ -81,6 +81,9 @@ class Participant {
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   uint32_t domain() const { return domain_; }
   const std::string& profile_name() const { return profile_name_; }
+  // Whether its transports include shared memory (Fast DDS's builtin ones do), whose segment
+  // files only the participant's teardown removes.
+  bool uses_shared_memory() const { return shared_memory_; }
   // The DDS-Security identity it authenticates as; empty when security is off.
   const std::string& identity() const { return identity_; }
   // "profile local", or "profile local, DDS-Security as agent-3 (CN=agent-3,O=firl)", for logs.
@@ -104,6 +107,7 @@ class Participant {
   std::mutex mu_;
   uint32_t domain_ = 0;
   std::string profile_name_;
+  bool shared_memory_ = false;
   std::string identity_;
   std::string subject_;
   struct DiscoveryCount;
