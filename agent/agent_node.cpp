@@ -592,6 +592,10 @@ int AgentNode::run() { return impl_->run(); }
 bool AgentNode::may_skip_teardown() const {
   return impl_->shutdown && impl_->participant && !impl_->participant->uses_shared_memory();
 }
+
+void AgentNode::remove_data_sharing_files() const {
+  if (impl_->participant) impl_->participant->remove_data_sharing_files();
+}
 void AgentNode::stop() {
   impl_->stopping = true;
   impl_->signal.stop();

@@ -40,6 +40,9 @@ class AgentNode {
   // memory: the process may leave without Fast DDS's teardown (agent/main.cpp says why). With
   // shared memory the teardown stays: it removes the process's segment files.
   bool may_skip_teardown() const;
+  // Before leaving without the teardown: unlinks the data-sharing segments of its endpoints,
+  // which the teardown would have removed (dds::Participant::remove_data_sharing_files).
+  void remove_data_sharing_files() const;
 
  private:
   struct Impl;

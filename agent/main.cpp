@@ -65,9 +65,10 @@ int main(int argc, char** argv) {
     // remote_participant->m_guid`: a lease check meeting a participant being removed; 4 of 100
     // agents at N = 100, bench/README.md). The agent's work is done and its last messages
     // acknowledged (run() waited for that): it leaves without the teardown, and the others drop
-    // it when its lease (10 s) expires. Not over shared memory (local-shm): its segment files
-    // would stay behind.
+    // it when its lease (10 s) expires. Not over the shared-memory transport (local-shm): its
+    // port segments would stay behind. Its data-sharing segments it unlinks itself.
     if (node.may_skip_teardown()) {
+      node.remove_data_sharing_files();
       std::fflush(nullptr);
       std::_Exit(rc);
     }

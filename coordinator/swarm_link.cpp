@@ -1,6 +1,8 @@
 #include "coordinator/swarm_link.hpp"
 
 #include <chrono>
+#include <stdexcept>
+#include <string>
 #include <thread>
 
 #include "agent/field_following.hpp"
@@ -24,6 +26,11 @@ std::unique_ptr<agent::Policy> make_policy(const config::Config& cfg, uint32_t i
 DdsSwarmLink::DdsSwarmLink(dds::Participant& p, dds::Writer<Control>& control, uint32_t num_agents,
                            double deadline_ms)
     : control_(control), decision_(p, &signal_), num_agents_(num_agents), deadline_ms_(deadline_ms) {
+  if (num_agents > dds::kMaxNeighbours + 1)  // a perception may name every other agent
+    throw std::invalid_argument("world: " + std::to_string(num_agents) + " agents; agent processes take at most " +
+                                std::to_string(dds::kMaxNeighbours + 1) +
+                                " (a perception over DDS names at most " + std::to_string(dds::kMaxNeighbours) +
+                                " neighbours, idl/firl.idl)");
   for (uint32_t i = 0; i < num_agents; ++i)
     perception_.push_back(std::make_unique<dds::Writer<Perception>>(p, dds::perception_partition(i)));
 }

@@ -3,6 +3,19 @@
 
 namespace firl::dds {
 
+namespace {
+// The IDL bounds a sequence; say which field of whose message is over it rather than let the
+// serializer fail the write without a word.
+template <class V>
+const V& bounded(const V& v, size_t max, const char* field, uint32_t agent) {
+  if (v.size() > max)
+    throw WireBoundError(std::string(field) + " of agent " + std::to_string(agent) + " holds " +
+                         std::to_string(v.size()) + " values; the DDS type (idl/firl.idl) holds at most " +
+                         std::to_string(max));
+  return v;
+}
+}  // namespace
+
 void to_wire(const Perception& in, msg::Perception& out) {
   out.agent_id(in.agent_id);
   out.episode(in.episode);
@@ -11,14 +24,14 @@ void to_wire(const Perception& in, msg::Perception& out) {
   out.x(in.position.x);
   out.y(in.position.y);
   out.zeta(in.zeta);
-  out.neighbours().resize(in.neighbours.size());
+  out.neighbours().resize(bounded(in.neighbours, kMaxNeighbours, "perception.neighbours", in.agent_id).size());
   for (size_t i = 0; i < in.neighbours.size(); ++i) {
     out.neighbours()[i].id(in.neighbours[i].id);
     out.neighbours()[i].dx(in.neighbours[i].rel.x);
     out.neighbours()[i].dy(in.neighbours[i].rel.y);
   }
   out.min_policy_version(in.min_policy_version);
-  out.nearby(in.nearby);
+  out.nearby(bounded(in.nearby, kMaxNeighbours, "perception.nearby", in.agent_id));
 }
 void from_wire(const msg::Perception& in, Perception& out) {
   out.agent_id = in.agent_id();
@@ -48,7 +61,7 @@ void to_wire(const Export& in, msg::Export& out) {
   out.distance(in.distance);
   out.theta_x(in.theta.x);
   out.theta_y(in.theta.y);
-  out.features(in.features);
+  out.features(bounded(in.features, kMaxFeatures, "export.features", in.agent_id));
 }
 void from_wire(const msg::Export& in, Export& out) {
   out.agent_id = in.agent_id();
@@ -71,8 +84,8 @@ void to_wire(const Decision& in, msg::Decision& out) {
   out.action(in.action);
   out.explored(in.explored);
   out.policy_version(in.policy_version);
-  out.features(in.features);
-  out.q_values(in.q_values);
+  out.features(bounded(in.features, kMaxFeatures, "decision.features", in.agent_id));
+  out.q_values(bounded(in.q_values, kMaxQValues, "decision.q_values", in.agent_id));
 }
 void from_wire(const msg::Decision& in, Decision& out) {
   out.agent_id = in.agent_id();

@@ -18,7 +18,9 @@
 #include <ifaddrs.h>
 #include <netinet/in.h>
 
+#include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <unistd.h>
 
@@ -176,6 +178,27 @@ struct Participant::DiscoveryCount : public fdds::DomainParticipantListener {
 };
 
 int Participant::remote_participants() const { return discovery_->known.load(); }
+
+std::string Participant::data_sharing_prefix() const {
+  // Fast DDS names a segment fast_datasharing_<GUID prefix as dotted hex bytes>_<entity id>.
+  const auto& prefix = participant_->guid().guidPrefix;
+  std::string name = "fast_datasharing_";
+  char byte[4];
+  for (size_t i = 0; i < sizeof(prefix.value); ++i) {
+    std::snprintf(byte, sizeof(byte), "%02x", static_cast<unsigned>(prefix.value[i]));
+    name += (i ? "." : "") + std::string(byte);
+  }
+  return name + "_";
+}
+
+size_t Participant::remove_data_sharing_files(const std::string& dir) const {
+  const std::string mine = data_sharing_prefix();
+  std::error_code ec;
+  size_t removed = 0;
+  for (const auto& f : std::filesystem::directory_iterator(dir, ec))
+    if (f.path().filename().string().rfind(mine, 0) == 0 && std::filesystem::remove(f.path(), ec)) ++removed;
+  return removed;
+}
 
 Participant::Participant(const config::DdsConfig& cfg, const std::string& name, const std::string& identity,
                          bool shared_memory)

@@ -84,6 +84,13 @@ class Participant {
   // Whether its transports include shared memory (Fast DDS's builtin ones do), whose segment
   // files only the participant's teardown removes.
   bool uses_shared_memory() const { return shared_memory_; }
+  // How the names of its data-sharing segments begin: `fast_datasharing_<GUID prefix>_`.
+  std::string data_sharing_prefix() const;
+  // Unlinks the data-sharing segments of this participant's writers and readers
+  // (`<dir>/fast_datasharing_<its GUID prefix>_*`): for a process that leaves without the
+  // teardown, which would remove them. Readers elsewhere that map them keep their mappings.
+  // Returns the files removed.
+  size_t remove_data_sharing_files(const std::string& dir = "/dev/shm") const;
   // The DDS-Security identity it authenticates as; empty when security is off.
   const std::string& identity() const { return identity_; }
   // "profile local", or "profile local, DDS-Security as agent-3 (CN=agent-3,O=firl)", for logs.

@@ -32,10 +32,10 @@ void clean_shared_memory() {
   if (std::system("command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1") != 0) {
     // Not installed or nothing to clean.
   }
-  remove_stale_shm_ports();
+  remove_stale_shm_files();
 }
 
-size_t remove_stale_shm_ports(const std::string& dir) {
+size_t remove_stale_shm_files(const std::string& dir) {
   namespace fs = std::filesystem;
   std::error_code ec;
   // Every file any process of ours maps (others' maps are unreadable, and their files not ours).
@@ -56,13 +56,18 @@ size_t remove_stale_shm_ports(const std::string& dir) {
   // A port's mutex goes only with its port: a live port's users may hold the mutex unmapped
   // between operations.
   static const std::regex port(R"((sem\.)?(fastrtps_port\d+)(_mutex)?)");
+  static const std::regex data_sharing(R"(fast_datasharing_[0-9a-f.]+_[0-9a-f.]+)");
   size_t removed = 0;
   for (const auto& f : fs::directory_iterator(dir, ec)) {
     const std::string name = f.path().filename();
     std::smatch m;
-    if (!std::regex_match(name, m, port) || m[1].matched != m[3].matched) continue;
-    const std::string port_file = dir + "/" + m[2].str();
-    if (mapped.count(f.path().string()) || mapped.count(port_file)) continue;
+    if (std::regex_match(name, data_sharing)) {
+      if (mapped.count(f.path().string())) continue;
+    } else {
+      if (!std::regex_match(name, m, port) || m[1].matched != m[3].matched) continue;
+      const std::string port_file = dir + "/" + m[2].str();
+      if (mapped.count(f.path().string()) || mapped.count(port_file)) continue;
+    }
     struct stat st {};
     if (::stat(f.path().c_str(), &st) != 0 || st.st_uid != ::geteuid()) continue;
     if (fs::remove(f.path(), ec)) ++removed;
@@ -77,8 +82,8 @@ Supervisor::Supervisor(SwarmPlan plan) : plan_(std::move(plan)) {
 
 int Supervisor::run(const std::function<void()>& tick) {
   const std::string cfg = plan_.config_file;
-  if (const size_t stale = remove_stale_shm_ports())
-    say("removed " + std::to_string(stale) + " stale Fast DDS shared-memory port files from /dev/shm");
+  if (const size_t stale = remove_stale_shm_files())
+    say("removed " + std::to_string(stale) + " stale Fast DDS shared-memory files from /dev/shm");
   // With DDS-Security, a child's identity: `--identity NAME` on its command line.
   auto identity = [&](std::vector<std::string> a, const std::string& name) {
     if (plan_.security) {

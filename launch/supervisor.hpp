@@ -59,10 +59,12 @@ class Supervisor {
 void clean_shared_memory();
 
 // Removes, from `dir` (/dev/shm), Fast DDS shared-memory port files (`fastrtps_portN`) and their
-// mutexes (`sem.fastrtps_portN_mutex`) that this user owns and no process maps (/proc/*/maps).
-// `fastdds shm clean` leaves them; a port whose mutex a SIGKILLed process held stays locked, and
-// the next process of the same domain and participant index that opens it dies after a timeout
-// ("Interprocess mutex timeout when locking", seen at N = 100 and 200). Returns the files removed.
-size_t remove_stale_shm_ports(const std::string& dir = "/dev/shm");
+// mutexes (`sem.fastrtps_portN_mutex`), and data-sharing segments (`fast_datasharing_*`), that
+// this user owns and no process maps (/proc/*/maps). `fastdds shm clean` leaves them; a port
+// whose mutex a SIGKILLed process held stays locked, and the next process of the same domain and
+// participant index that opens it dies after a timeout ("Interprocess mutex timeout when
+// locking", seen at N = 100 and 200); a data-sharing segment's owner maps it for its whole life.
+// Returns the files removed.
+size_t remove_stale_shm_files(const std::string& dir = "/dev/shm");
 
 }  // namespace firl::launch

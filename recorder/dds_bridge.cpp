@@ -87,6 +87,9 @@ RawReader::RawReader(firl::dds::Participant& p, const TopicType& type, const std
   fdds::DataReaderQos qos;
   if (subscriber_->get_datareader_qos_from_profile(type.topic, qos) != ReturnCode_t::RETCODE_OK)
     throw firl::dds::DdsError("no data_reader profile '" + type.topic + "' in the DDS profiles");
+  // Over the transports, not data-sharing: a data-sharing reader loses what it had not taken
+  // before the writer's pool came round again (idl/profiles), and a recorder must not.
+  qos.data_sharing().off();
   reader_ = subscriber_->create_datareader(topic, qos, this, fdds::StatusMask::all());
   if (reader_ == nullptr) throw firl::dds::DdsError("cannot create DDS reader for topic " + type.topic);
 }
@@ -140,6 +143,9 @@ RawWriter::RawWriter(firl::dds::Participant& p, const TopicType& type, const std
   fdds::DataWriterQos qos;
   if (publisher_->get_datawriter_qos_from_profile(type.topic, qos) != ReturnCode_t::RETCODE_OK)
     throw firl::dds::DdsError("no data_writer profile '" + type.topic + "' in the DDS profiles");
+  // A replay writes all agents' decisions through one writer, in bursts: over the transports, so
+  // that a burst longer than a data-sharing pool reaches every reader whole.
+  qos.data_sharing().off();
   writer_ = publisher_->create_datawriter(topic, qos, nullptr);
   if (writer_ == nullptr) throw firl::dds::DdsError("cannot create DDS writer for topic " + type.topic);
 }
