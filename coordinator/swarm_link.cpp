@@ -25,7 +25,11 @@ std::unique_ptr<agent::Policy> make_policy(const config::Config& cfg, uint32_t i
 
 DdsSwarmLink::DdsSwarmLink(dds::Participant& p, dds::Writer<Control>& control, uint32_t num_agents,
                            double deadline_ms)
-    : control_(control), decision_(p, &signal_), num_agents_(num_agents), deadline_ms_(deadline_ms) {
+    : control_(control),
+      decision_(p, nullptr, [this](Decision&& d) { on_decision(std::move(d)); }),
+      num_agents_(num_agents),
+      deadline_ms_(deadline_ms) {
+  heard_.assign(num_agents, false);
   if (num_agents > dds::kMaxNeighbours + 1)  // a perception may name every other agent
     throw std::invalid_argument("world: " + std::to_string(num_agents) + " agents; agent processes take at most " +
                                 std::to_string(dds::kMaxNeighbours + 1) +
@@ -52,10 +56,36 @@ std::string DdsSwarmLink::describe_unready() const {
          std::to_string(decision_.matched()) + " decision writers of " + std::to_string(num_agents_) + " matched";
 }
 
+void DdsSwarmLink::on_decision(Decision&& d) {
+  bool wake = false;
+  {
+    std::lock_guard<std::mutex> lk(inbox_mu_);
+    if (awaiting_ && d.agent_id < num_agents_ && d.run == await_run_ && d.episode == await_episode_ &&
+        d.round == await_round_ && !heard_[d.agent_id]) {
+      heard_[d.agent_id] = true;
+      wake = ++heard_count_ == num_agents_;
+    }
+    inbox_.push_back(std::move(d));
+  }
+  if (wake) signal_.notify();
+}
+
 std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perception>& perceptions) {
   const uint32_t round = perceptions.empty() ? 0 : perceptions[0].round;
   const uint32_t episode = perceptions.empty() ? 0 : perceptions[0].episode;
   const uint64_t run = perceptions.empty() ? 0 : perceptions[0].run;
+  {
+    // Earlier rounds' stragglers are stale now; the listener counts this round's decisions.
+    std::lock_guard<std::mutex> lk(inbox_mu_);
+    stale_ += inbox_.size();
+    inbox_.clear();
+    heard_.assign(num_agents_, false);
+    heard_count_ = 0;
+    await_run_ = run;
+    await_episode_ = episode;
+    await_round_ = round;
+    awaiting_ = true;
+  }
   for (const auto& p : perceptions) perception_.at(p.agent_id)->write(p);
   std::vector<std::optional<Decision>> out(num_agents_);
   uint32_t have = 0;
@@ -65,9 +95,13 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
   const double wait_ms = deadline_ms_ + (deterministic ? 2000 * kDeterministicWaitS : 0.0);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::microseconds(static_cast<int64_t>(wait_ms * 1000));
   std::vector<Decision> batch;
-  while (have < num_agents_) {
+  auto take = [&] {
     batch.clear();
-    decision_.take(batch);
+    std::lock_guard<std::mutex> lk(inbox_mu_);
+    batch.swap(inbox_);
+  };
+  while (have < num_agents_) {
+    take();
     for (auto& d : batch) {
       if (d.agent_id >= num_agents_ || d.round != round || d.episode != episode || d.run != run) {
         ++stale_;
@@ -79,11 +113,14 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
     if (have >= num_agents_ || !signal_.wait_until(deadline)) break;
   }
   if (have < num_agents_) {  // last look at what arrived while timing out
-    batch.clear();
-    decision_.take(batch);
+    take();
     for (auto& d : batch)
       if (d.agent_id < num_agents_ && d.round == round && d.episode == episode && d.run == run && !out[d.agent_id])
         out[d.agent_id] = std::move(d);
+  }
+  {
+    std::lock_guard<std::mutex> lk(inbox_mu_);
+    awaiting_ = false;
   }
   return out;
 }

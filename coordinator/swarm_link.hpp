@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -58,6 +59,17 @@ class DdsSwarmLink : public SwarmLink {
   dds::Writer<Control>& control_;
   std::vector<std::unique_ptr<dds::Writer<Perception>>> perception_;  // one per agent, in its partition
   dds::Signal signal_;
+  // Decisions arrive on the DDS listener thread and queue here; the round is woken once, when the
+  // last agent's decision of the round it waits for has come (not once per decision), or at its
+  // deadline.
+  void on_decision(Decision&& d);
+  std::mutex inbox_mu_;
+  std::vector<Decision> inbox_;
+  uint64_t await_run_ = 0;
+  uint32_t await_episode_ = 0, await_round_ = 0;
+  bool awaiting_ = false;
+  std::vector<bool> heard_;  // agents whose decision of the awaited round is in the inbox
+  uint32_t heard_count_ = 0;
   dds::Reader<Decision> decision_;
   uint32_t num_agents_;
   double deadline_ms_;

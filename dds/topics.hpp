@@ -36,12 +36,11 @@ FIRL_TOPIC(Control, Control, "firl/control")
 FIRL_TOPIC(Status, Status, "firl/status")
 #undef FIRL_TOPIC
 
-// The bounds of the round messages' sequences in idl/firl.idl (bounded, so that Fast DDS can
-// deliver them by data-sharing between processes of one host). to_wire throws WireBoundError
+// The bounds of the perceptions' and exports' sequences in idl/firl.idl (bounded, so that Fast DDS
+// can deliver them by data-sharing between processes of one host). to_wire throws WireBoundError
 // naming the field when a message holds more.
 inline constexpr size_t kMaxNeighbours = 1024;  // Perception.neighbours and Perception.nearby
-inline constexpr size_t kMaxFeatures = 64;      // Export.features and Decision.features
-inline constexpr size_t kMaxQValues = 8192;     // Decision.q_values (world.headings x speeds <= 5760)
+inline constexpr size_t kMaxFeatures = 64;      // Export.features
 
 struct WireBoundError : std::length_error {
   using std::length_error::length_error;

@@ -130,17 +130,19 @@
 
     <!-- Round traffic: reliable, volatile; heartbeats every 100 ms (instead of 3 s) so that a lost
          sample is repaired within a round's deadline.
-         Perceptions, exports and decisions are bounded, unkeyed types (idl/firl.idl), so between
+         Perceptions and exports are bounded, unkeyed types (idl/firl.idl), so between
          processes of one host Fast DDS delivers them by data-sharing (its default, AUTO): the
          writer's samples sit in a pool in shared memory (/dev/shm/fast_datasharing_*) that its
          readers map, and a write notifies them instead of sending one UDP datagram to each.
          A writer's pool holds its history (max_samples) plus extra_samples, and is reused as a
          ring: a data-sharing reader that has not taken a sample before the writer has written a
-         pool's worth after it loses it, reliable or not (Fast DDS 2.9; a burst of 50 decisions
+         pool's worth after it loses it, reliable or not (Fast DDS 2.9; a burst of 50 samples
          reached a reader as the last 12 with a pool of 12, the writes all accepted). Round
          traffic is one sample per writer and round, so a pool of 32 holds 32 rounds of lag
          (tests/integration/dds_probe.cpp sends a burst of 30). Readers hear one writer per agent
          on one instance: their history is deep enough for every agent's samples of a few rounds.
+         Decisions stay keyed and unbounded, so over the transports: with them over data-sharing
+         too, two N = 100 runs slowed to ~2 rounds/s in their second episode (bench/README.md).
          Readers on other hosts, and readers of another type (the recorder's raw one), get the
          same samples over the transports. -->
     <data_writer profile_name="firl/perception">
@@ -169,11 +171,11 @@
     <data_writer profile_name="firl/decision">
       <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
       <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>4</max_samples><max_instances>1</max_instances><max_samples_per_instance>4</max_samples_per_instance><extra_samples>28</extra_samples></resourceLimitsQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
     </data_writer>
     <data_reader profile_name="firl/decision">
       <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4096</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>1</max_instances><max_samples_per_instance>16384</max_samples_per_instance></resourceLimitsQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
     </data_reader>
 
     <!-- Graph steps must all reach the learner: reliable, a deep queue for free-running mode. -->

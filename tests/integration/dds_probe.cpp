@@ -1,10 +1,10 @@
 // Test tool: one side of a two-process DDS exchange.
 //   dds_probe send PROFILE N      publishes N status messages, one 81k-float weights message and
-//                                 a burst of 30 decisions (within the writer's data-sharing pool
+//                                 a burst of 30 perceptions (within the writer's data-sharing pool
 //                                 of 32, idl/profiles); stays until the receiver has gone
 //   dds_probe receive PROFILE N   prints what arrives; exits 0 once N statuses, the weights and 30
-//                                 decisions came, and says how many data-sharing segments of
-//                                 other processes it maps (the decisions' pool: a bounded type)
+//                                 perceptions came, and says how many data-sharing segments of
+//                                 other processes it maps (the perceptions' pool: a bounded type)
 // The domain comes from FIRL_DOMAIN, so every test stays on its own.
 #include <chrono>
 #include <cstdio>
@@ -18,7 +18,7 @@
 
 using namespace firl;
 
-constexpr int kDecisions = 30;
+constexpr int kPerceptions = 30;
 
 int main(int argc, char** argv) {
   if (argc != 4) {
@@ -39,8 +39,8 @@ int main(int argc, char** argv) {
     if (mode == "send") {
       firl::dds::Writer<Status> status(p);
       firl::dds::Writer<WeightsMsg> weights(p);
-      firl::dds::Writer<Decision> decision(p);
-      while ((status.matched() == 0 || weights.matched() == 0 || decision.matched() == 0) &&
+      firl::dds::Writer<Perception> perception(p);
+      while ((status.matched() == 0 || weights.matched() == 0 || perception.matched() == 0) &&
              std::chrono::steady_clock::now() < deadline)
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
       if (status.matched() == 0) {
@@ -65,9 +65,8 @@ int main(int argc, char** argv) {
         s.text = "hello " + std::to_string(i);
         status.write(s);
       }
-      int refused = 0;
       // A data-sharing reader that has not matched the writer yet starts after what was written
-      // before (volatile): wait for the receiver to say its decision reader is matched.
+      // before (volatile): wait for the receiver to say its perception reader is matched.
       firl::dds::Signal ready_signal;
       firl::dds::Reader<Control> ready(p, &ready_signal);
       std::vector<Control> said;
@@ -76,55 +75,70 @@ int main(int argc, char** argv) {
         ready.take(said);
       }
       if (said.empty()) {
-        std::fprintf(stderr, "the receiver never said its decision reader is matched\n");
+        std::fprintf(stderr, "the receiver never said its perception reader is matched\n");
         return 1;
       }
-      for (int i = 0; i < kDecisions; ++i) {
-        Decision d;
-        d.agent_id = static_cast<uint32_t>(i);
-        d.round = static_cast<uint32_t>(i);
-        d.action = static_cast<uint16_t>(i % 9);
-        d.features = {1.0f, 2.0f, static_cast<float>(i)};
-        if (!decision.write(d)) ++refused;
+      // Bursts of 30 until the receiver says it has them all (it keeps each round once): like the
+      // coordinator's and agents' re-sends, this repairs what a reader that matched a moment late
+      // missed (seen with local-shm in 1 of 8 runs of a single burst: the reader heard none of it).
+      int refused = 0, bursts = 0;
+      while (said.size() < 2 && std::chrono::steady_clock::now() < deadline) {  // "matched", then "all heard"
+        ++bursts;
+        for (int i = 0; i < kPerceptions; ++i) {
+          Perception q;
+          q.agent_id = static_cast<uint32_t>(i);
+          q.round = static_cast<uint32_t>(i);
+          q.neighbours = {NeighbourSense{1, {1.0, 2.0}}, NeighbourSense{2, {static_cast<double>(i), 0.0}}};
+          if (!perception.write(q)) ++refused;
+        }
+        const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+        while (said.size() < 2 && ready_signal.wait_until(until)) ready.take(said);
       }
       status.wait_acked(10.0);
       weights.wait_acked(10.0);
-      decision.wait_acked(10.0);
-      std::printf("sent %d, decisions refused %d\n", n, refused);
+      perception.wait_acked(10.0);
+      std::printf("sent %d, perceptions refused %d, perception bursts %d\n", n, refused, bursts);
       std::fflush(stdout);
       // The receiver looks at what it maps of ours before it leaves.
-      while (decision.matched() > 0 && std::chrono::steady_clock::now() < deadline + std::chrono::seconds(10))
+      while (perception.matched() > 0 && std::chrono::steady_clock::now() < deadline + std::chrono::seconds(10))
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
       return 0;
     }
     firl::dds::Signal signal;
     firl::dds::Reader<Status> status(p, &signal);
     firl::dds::Reader<WeightsMsg> weights(p, &signal);
-    firl::dds::Reader<Decision> decision(p, &signal);
+    firl::dds::Reader<Perception> perception(p, &signal);
     firl::dds::Writer<Control> ready(p);  // transient-local: the sender hears it whenever it matches
-    bool said_ready = false;
-    int got = 0, got_decisions = 0;
+    bool said_ready = false, said_all = false;
+    std::set<uint32_t> rounds_heard;
+    int got = 0, got_perceptions = 0;
     bool got_weights = false;
-    float feature_sum = 0;
+    double offset_sum = 0;
     std::vector<Status> ss;
     std::vector<WeightsMsg> ws;
-    std::vector<Decision> ds;
-    while (std::chrono::steady_clock::now() < deadline && (got < n || !got_weights || got_decisions < kDecisions)) {
+    std::vector<Perception> ps;
+    while (std::chrono::steady_clock::now() < deadline && (got < n || !got_weights || got_perceptions < kPerceptions)) {
       signal.wait_for(std::chrono::milliseconds(100));
-      if (!said_ready && decision.matched() > 0) {
+      if (!said_ready && perception.matched() > 0) {
         Control c;
-        c.text = "decisions matched";
+        c.text = "perceptions matched";
         said_ready = ready.write(c);
       }
       ss.clear();
       ws.clear();
       status.take(ss);
       weights.take(ws);
-      ds.clear();
-      decision.take(ds);
-      for (const auto& d : ds) {
-        ++got_decisions;
-        for (float f : d.features) feature_sum += f;
+      ps.clear();
+      perception.take(ps);
+      for (const auto& q : ps) {
+        if (!rounds_heard.insert(q.round).second) continue;
+        ++got_perceptions;
+        for (const auto& s : q.neighbours) offset_sum += s.rel.x + s.rel.y;
+      }
+      if (!said_all && got_perceptions >= kPerceptions) {
+        Control c;
+        c.text = "perceptions all heard";
+        said_all = ready.write(c);
       }
       for (const auto& s : ss) {
         std::printf("status round=%u text=%s\n", s.round, s.text.c_str());
@@ -138,7 +152,8 @@ int main(int argc, char** argv) {
       }
       std::fflush(stdout);
     }
-    std::printf("decisions %d feature_sum=%.1f\n", got_decisions, feature_sum);
+    ready.wait_acked(5.0);  // the sender stops its bursts on "all heard"
+    std::printf("perceptions %d offset_sum=%.1f\n", got_perceptions, offset_sum);
     // Data-sharing delivery: this reader maps the writer's pool, a segment of another participant.
     std::set<std::string> others;
     std::ifstream maps("/proc/self/maps");
@@ -148,7 +163,7 @@ int main(int argc, char** argv) {
         others.insert(line.substr(at));
     }
     std::printf("data-sharing segments of others mapped: %zu\n", others.size());
-    return (got >= n && got_weights && got_decisions >= kDecisions) ? 0 : 1;
+    return (got >= n && got_weights && got_perceptions >= kPerceptions) ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "dds_probe: %s\n", e.what());
     return 1;

@@ -1,7 +1,8 @@
 // Two real processes exchange typed messages over DDS on their own domain (loopback only):
-// 50 status messages, one 324 KB weights message and a burst of 30 decisions, over the default profile (UDP
-// on 127.0.0.1), the local-udp one, and local-shm (shared memory + UDP on 127.0.0.1). Decisions,
-// a bounded type, go by data-sharing on every profile: the receiver maps the sender's pool.
+// 50 status messages, one 324 KB weights message and a burst of 30 perceptions, over the default
+// profile (UDP on 127.0.0.1), the local-udp one, and local-shm (shared memory + UDP on
+// 127.0.0.1). Perceptions, a bounded type, go by data-sharing on every profile: the receiver maps
+// the sender's pool.
 #include <gtest/gtest.h>
 
 #include "harness.hpp"
@@ -33,7 +34,7 @@ TEST_P(DdsExchange, TypedMessagesArrive) {
   // sum of i * 0.5 for i < 81000
   EXPECT_NE(got.find("weights version=7 floats=81000 sum=1640229750.0"), std::string::npos) << got;
   // 30 x (1 + 2) + (0 + ... + 29)
-  EXPECT_NE(got.find("decisions 30 feature_sum=525.0"), std::string::npos) << got;
+  EXPECT_NE(got.find("perceptions 30 offset_sum=525.0"), std::string::npos) << got;
   EXPECT_EQ(got.find("data-sharing segments of others mapped: 0"), std::string::npos) << got;
   EXPECT_NE(got.find("data-sharing segments of others mapped: "), std::string::npos) << got;
 }

@@ -10,6 +10,8 @@
 //   (e) export scope: with exports scoped by the radio (domain 105) each agent hears only the
 //       agents within comm range + margin, the run equals the in-process one and the unscoped
 //       run (domain 106), where every agent hears all 16.
+//   (f) more agents than a perception over DDS can name (1 056): the coordinator refuses at start
+//       (domain 107), naming the limit.
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -233,6 +235,19 @@ TEST(Swarm, MissingAgentIsNamed) {
     EXPECT_TRUE(a.running()) << a.name();
     EXPECT_EQ(a.stop(5s), 0) << a.name();
   }
+}
+
+TEST(Swarm, TooManyAgentProcessesAreRefusedAtStart) {
+  const std::string dir = run_dir("swarm_too_many");
+  const Env env = {{"FIRL_DOMAIN", "107"}};
+  launch::Child coordinator({bin("firl-coordinator"), "--config", config("swarm_too_many.yaml"), "--mode", "eval",
+                             "--out", dir + "/out"},
+                            env, dir + "/coordinator.log");
+  ASSERT_TRUE(coordinator.wait(30s)) << slurp(dir + "/coordinator.log");
+  EXPECT_NE(coordinator.status(), 0);
+  const std::string log = slurp(dir + "/coordinator.log");
+  EXPECT_NE(log.find("world: 1056 agents; agent processes take at most 1025"), std::string::npos) << log;
+  EXPECT_EQ(log.find("waiting for"), std::string::npos) << log;
 }
 
 TEST(Swarm, ScopedExportsReachOnlyTheRadio) {

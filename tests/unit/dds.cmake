@@ -1,2 +1,2 @@
-# Unit tests of dds/: the round messages' wire bounds (dds/convert.cpp; no DDS traffic).
+# Unit tests of dds/: the perceptions' and exports' wire bounds (dds/convert.cpp; no DDS traffic).
 firl_unit_test(test_wire_bounds SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_wire_bounds.cpp LIBS firl_dds)

@@ -1,10 +1,9 @@
-// The round messages' DDS types are bounded (idl/firl.idl, for data-sharing delivery): to_wire
+// Perceptions' and exports' DDS types are bounded (idl/firl.idl, for data-sharing delivery): to_wire
 // takes messages up to the bounds whole and refuses a longer one, naming the field and agent.
 #include <gtest/gtest.h>
 
 #include <string>
 
-#include "config/config.hpp"
 #include "dds/topics.hpp"
 
 using namespace firl;
@@ -37,13 +36,11 @@ TEST(WireBounds, MessagesAtTheBoundsGoWhole) {
   EXPECT_EQ(back.neighbours.back().rel.y, -2.0);
   EXPECT_EQ(back.nearby.size(), dds::kMaxNeighbours);
 
-  Decision d;
-  d.features.assign(dds::kMaxFeatures, 0.25f);
-  d.q_values.assign(dds::kMaxQValues, -1.0f);
-  msg::Decision dw;
-  dds::to_wire(d, dw);
-  EXPECT_EQ(dw.features().size(), dds::kMaxFeatures);
-  EXPECT_EQ(dw.q_values().size(), dds::kMaxQValues);
+  Export e;
+  e.features.assign(dds::kMaxFeatures, 0.25f);
+  msg::Export ew;
+  dds::to_wire(e, ew);
+  EXPECT_EQ(ew.features().size(), dds::kMaxFeatures);
 }
 
 TEST(WireBounds, LongerMessagesAreRefusedByName) {
@@ -59,20 +56,4 @@ TEST(WireBounds, LongerMessagesAreRefusedByName) {
   e.agent_id = 4;
   e.features.resize(dds::kMaxFeatures + 1);
   EXPECT_NE(refusal(e).find("export.features of agent 4 holds 65 values"), std::string::npos);
-
-  Decision d;
-  d.agent_id = 5;
-  d.q_values.resize(dds::kMaxQValues + 1);
-  EXPECT_NE(refusal(d).find("decision.q_values of agent 5 holds 8193 values"), std::string::npos);
-  d.q_values.clear();
-  d.features.resize(dds::kMaxFeatures + 2);
-  EXPECT_NE(refusal(d).find("decision.features of agent 5 holds 66"), std::string::npos);
-}
-
-// Every action of the largest world the config allows has its Q-value on the wire.
-TEST(WireBounds, TheLargestActionSetFits) {
-  config::WorldConfig w;
-  w.headings = 360;
-  w.speeds.assign(16, 1.0);
-  EXPECT_LE(w.num_actions(), dds::kMaxQValues);
 }
