@@ -1,5 +1,6 @@
 // `firl launch` and the firl command from outside: a small swarm of real processes, an agent
-// SIGKILLed mid-episode is restarted and the episode completes; a SIGKILLed coordinator is
+// SIGKILLed mid-episode is restarted and the episode completes, leaving no data-sharing segment
+// behind; a SIGKILLed coordinator is
 // restarted with --resume and the run folder ends whole (domain 134); SIGINT stops every child;
 // launch.discovery_server starts and stops the server (domains 136, 137); bad command lines get a
 // usage error naming the argument.
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "harness.hpp"
+#include "launch/supervisor.hpp"
 
 using namespace firl;
 using namespace firl::testing;
@@ -118,6 +120,12 @@ TEST(Launch, KilledAgentIsRestartedAndTheEpisodeCompletes) {
     if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0]))) ++rows;
   EXPECT_EQ(rows, 150u);
   EXPECT_GE(count_lines_with(slurp(dir + "/run/logs/agent_4.log"), "joined domain"), 2u);
+  // No data-sharing segment is left that no process maps: the agents that left without the
+  // teardown unlinked theirs, and the launcher removed the SIGKILLed agent's.
+  std::vector<std::string> segments;
+  for (const auto& e : std::filesystem::directory_iterator("/dev/shm"))
+    if (e.path().filename().string().rfind("fast_datasharing_", 0) == 0) segments.push_back(e.path().string());
+  EXPECT_EQ(launch::remove_stale_shm_files(), 0u) << segments.size() << " data-sharing segments in /dev/shm";
 }
 
 TEST(Launch, KilledCoordinatorIsRestartedAndResumes) {
