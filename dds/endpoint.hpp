@@ -55,6 +55,7 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     if (publisher_->get_datawriter_qos_from_profile(Traits::kName, qos) !=
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       throw DdsError(std::string("no data_writer profile '") + Traits::kName + "' in the DDS profiles");
+    if (p.secure()) qos.data_sharing().off();
     writer_ = publisher_->create_datawriter(topic, qos, this, fdds::StatusMask::publication_matched());
     if (writer_ == nullptr) throw DdsError(detail::qos_error("writer", Traits::kName));
   }
@@ -115,6 +116,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     if (subscriber_->get_datareader_qos_from_profile(Traits::kName, qos) !=
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       throw DdsError(std::string("no data_reader profile '") + Traits::kName + "' in the DDS profiles");
+    if (p.secure()) qos.data_sharing().off();
     reader_ = subscriber_->create_datareader(topic, qos, this, fdds::StatusMask::all());
     if (reader_ == nullptr) throw DdsError(detail::qos_error("reader", Traits::kName));
   }

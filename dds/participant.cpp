@@ -226,6 +226,7 @@ Participant::Participant(const config::DdsConfig& cfg, const std::string& name, 
   if (cfg.profile == config::Profile::kDiscoveryServer) set_discovery_server(qos, cfg.server);
   if (cfg.test_drop_percent > 0) use_lossy_transport(qos, cfg.test_drop_percent);
   // DDS-Security: the files are checked here, so that a bad one is named (Fast DDS only fails).
+  secure_ = cfg.security.enabled;
   if (cfg.security.enabled) {
     const SecurityFiles files = security_files(cfg.security, security_identity(cfg.security, identity));
     subject_ = check_security_files(files);

@@ -91,6 +91,10 @@ class Participant {
   // teardown, which would remove them. Readers elsewhere that map them keep their mappings.
   // Returns the files removed.
   size_t remove_data_sharing_files(const std::string& dir = "/dev/shm") const;
+  // Whether DDS-Security is on. Its endpoints then leave data-sharing off: a data-sharing pool is
+  // a plain file in /dev/shm, which no crypto plugin protects. Fast DDS 2.9 already keeps it off
+  // with security (a secure swarm with this unset mapped no segment); firl says so itself.
+  bool secure() const { return secure_; }
   // The DDS-Security identity it authenticates as; empty when security is off.
   const std::string& identity() const { return identity_; }
   // "profile local", or "profile local, DDS-Security as agent-3 (CN=agent-3,O=firl)", for logs.
@@ -115,6 +119,7 @@ class Participant {
   uint32_t domain_ = 0;
   std::string profile_name_;
   bool shared_memory_ = false;
+  bool secure_ = false;
   std::string identity_;
   std::string subject_;
   struct DiscoveryCount;

@@ -22,6 +22,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <regex>
@@ -287,10 +288,26 @@ bool unpaired(const std::string& logs) {
 
 }  // namespace
 
+// "PID: segment" of the first process found mapping a Fast DDS data-sharing segment, or "".
+std::string data_sharing_mapper() {
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/proc", ec)) {
+    const std::string pid = e.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream maps(e.path() / "maps");
+    for (std::string line; std::getline(maps, line);)
+      if (const size_t at = line.find("/fast_datasharing_"); at != std::string::npos) return pid + ": " + line.substr(at);
+  }
+  return "";
+}
+
 TEST(Security, LaunchTrainsASecureSwarm) {
   const std::string dir = run_dir("security_swarm");
   make_pki(dir, kSwarmAgents);
   // One `firl launch` into DIR/OUT; a timeout still stops the swarm (firl stops its children).
+  // With DDS-Security no endpoint shares data through /dev/shm (no crypto plugin covers it):
+  // no process maps a data-sharing segment while the swarm runs (tests run one at a time).
+  std::string shared;
   auto launch_swarm = [&](const std::string& out) {
     const std::string cfg = write_file(
         dir + "/" + out + ".yaml",
@@ -309,8 +326,10 @@ TEST(Security, LaunchTrainsASecureSwarm) {
     // children), not left to wait out its deadlines.
     const auto limit = std::chrono::steady_clock::now() + 100s;
     bool ended = false, stuck = false;
-    while (!(ended = firl.wait(500ms)) && std::chrono::steady_clock::now() < limit)
+    while (!(ended = firl.wait(500ms)) && std::chrono::steady_clock::now() < limit) {
       if ((stuck = unpaired(dir + "/" + out + "/logs/"))) break;
+      if (shared.empty()) shared = data_sharing_mapper();
+    }
     if (!ended) firl.stop(60s);
     if (!stuck) {
       EXPECT_TRUE(ended) << slurp(dir + "/" + out + ".log");
@@ -336,6 +355,7 @@ TEST(Security, LaunchTrainsASecureSwarm) {
   ASSERT_EQ(status, 0) << slurp(dir + "/" + out + ".log") << slurp(logs + "coordinator.log") << slurp(logs + "learner.log");
   EXPECT_TRUE(has(slurp(dir + "/" + out + ".log"), "DDS-Security on: 5 identities checked"))
       << slurp(dir + "/" + out + ".log");
+  EXPECT_EQ(shared, "") << "a secure swarm's process maps a data-sharing segment";
 
   // Training happened: two episodes in train_episodes.csv, rounds with learned weights.
   const Rows train = read_csv(dir + "/" + out + "/train_episodes.csv");
