@@ -143,8 +143,8 @@
          on one instance: their history is deep enough for every agent's samples of a few rounds.
          Decisions stay keyed and unbounded, so over the transports: with them over data-sharing
          too, two N = 100 runs slowed to ~2 rounds/s in their second episode (bench/README.md).
-         Readers on other hosts, and readers of another type (the recorder's raw one), get the
-         same samples over the transports. -->
+         Readers on other hosts, the recorder's readers and every endpoint under DDS-Security
+         (data-sharing off in code) get the same samples over the transports. -->
     <data_writer profile_name="firl/perception">
       <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
       <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
