@@ -1,9 +1,12 @@
 // DQN updates per second of the FIRL learner on the case study's shapes: batch 32 graphs x 25
 // nodes (5x5 lattice 200 m apart, jitter 12.5 m, edges within 300 m), hidden 256, 54 actions,
 // buffer 1000, one new graph step observed before each update (as in training).
-// Usage: bench_learner [--torch-threads N] [--iters N] [--no-cache]
+// Usage: bench_learner [--torch-threads N] [--iters N] [--no-cache] [--kernels SETTING] [--print-kernels]
 // OpenBLAS reads OPENBLAS_NUM_THREADS at process start: set it in the environment
-// (bench/run_learner_bench.sh runs every combination).
+// (bench/run_learner_bench.sh runs every combination). Otherwise the learner's defaults apply as
+// firl-learner applies them (learner.blas_*: 2 threads, thread timeout 4, kernels of --kernels,
+// default auto); --print-kernels prints the OPENBLAS_CORETYPE that setting asks for ("own":
+// OpenBLAS's choice; an OPENBLAS_CORETYPE in the environment wins).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +15,7 @@
 #include <random>
 #include <string>
 
+#include "learner/blas.hpp"
 #include "learner/dqn.hpp"
 
 namespace {
@@ -46,17 +50,32 @@ firl::GraphStep lattice_step(std::mt19937_64& rng, uint32_t episode, uint32_t ro
 
 int main(int argc, char** argv) {
   int threads = 1, iters = 400;
-  bool cache = true;
+  bool cache = true, print_kernels = false;
+  std::string kernels = "auto";
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--torch-threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--iters") && i + 1 < argc) iters = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-cache")) cache = false;
+    else if (!std::strcmp(argv[i], "--kernels") && i + 1 < argc) kernels = argv[++i];
+    else if (!std::strcmp(argv[i], "--print-kernels")) print_kernels = true;
     else {
-      std::fprintf(stderr, "usage: %s [--torch-threads N] [--iters N] [--no-cache]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--torch-threads N] [--iters N] [--no-cache] [--kernels SETTING] [--print-kernels]\n",
+                   argv[0]);
       return 2;
     }
   }
+  if (print_kernels) {
+    const char* env = std::getenv("OPENBLAS_CORETYPE");
+    const std::string want = env != nullptr && *env != 0 ? env : firl::learner::wanted_blas_kernels(kernels);
+    std::printf("%s\n", want.empty() ? "own" : want.c_str());
+    return 0;
+  }
   firl::config::Config cfg;  // case-study defaults: batch 32, buffer 1000, hidden 256, sync 200
+  cfg.learner.blas_kernels = kernels;
+  std::string exec_error;
+  firl::learner::apply_blas_settings(cfg.learner, argv, &exec_error);
+  if (!exec_error.empty()) std::fprintf(stderr, "bench_learner: warning: %s\n", exec_error.c_str());
   cfg.learner.threads = threads;
   firl::learner::DqnTrainer trainer(cfg);
   trainer.set_target_cache(cache);

@@ -2,7 +2,11 @@
 # DQN updates/s of firl's learner beside the Python PyTorch peers of ../shared/peers, in one run:
 # the peers (dense batched, torch threads {1,2} x OPENBLAS_NUM_THREADS {1,2}; edge-list) and
 # bench_learner (torch threads {1,2} x OpenBLAS {1,2}, with and without the target cache).
-# With OPENBLAS_CORETYPE set, the best ones also run with OpenBLAS's own kernels ('own').
+# Every row runs OpenBLAS's kernels that firl-learner picks (learner.blas_kernels auto, or the
+# environment's OPENBLAS_CORETYPE); when those are not OpenBLAS's own choice for this CPU, the best
+# configurations also run with OpenBLAS's own kernels (rows marked 'own').
+# Every row runs the learner's thread timeout (OPENBLAS_THREAD_TIMEOUT 4), peers alike, but the
+# rows marked timeout=28 (OpenBLAS's default: idle workers spin ~0.1 s).
 # Every configuration runs REPEATS times (default 3), interleaved, so that a burst of load hits
 # all of them alike; the table gives each one's median and the ratio of medians to the dense peer
 # in its best configuration measured in this run.
@@ -17,30 +21,43 @@ py=/usr/bin/python3
 [ -x "$bin" ] || { echo "missing $bin (configure with -DFIRL_BUILD_BENCH=ON, build target bench_learner)" >&2; exit 1; }
 [ -f "$peers/pytorch_dqn_dense.py" ] || { echo "missing the Python peers in $peers (set FIRL_PEERS)" >&2; exit 1; }
 
+# The kernels: firl's (auto, or the environment's) and OpenBLAS's own choice for this CPU.
+kern="$("$bin" --print-kernels)"
+own_kern="$(env -u OPENBLAS_CORETYPE OPENBLAS_NUM_THREADS=1 "$bin" --kernels openblas --iters 1 2>/dev/null |
+  sed -n 's/.*(OpenBLAS, \([A-Za-z0-9]*\) kernels.*/\1/p')"
+# Every row runs with the learner's thread timeout (learner.blas_thread_timeout, 4) unless marked.
+timeout="${OPENBLAS_THREAD_TIMEOUT:-4}"
+pin="OPENBLAS_THREAD_TIMEOUT=$timeout"
+[[ "$kern" != own ]] && pin="$pin OPENBLAS_CORETYPE=$kern"
+own="env -u OPENBLAS_CORETYPE OPENBLAS_THREAD_TIMEOUT=$timeout"
+
 names=() cmds=()
 add() { names+=("$1"); cmds+=("$2"); }
 for blas in 1 2; do
   for tt in 1 2; do
-    add "python dense       torch=$tt blas=$blas" "OPENBLAS_NUM_THREADS=$blas $py $peers/pytorch_dqn_dense.py $tt"
+    add "python dense       torch=$tt blas=$blas" "$pin OPENBLAS_NUM_THREADS=$blas $py $peers/pytorch_dqn_dense.py $tt"
   done
 done
-add "python edgelist    torch=1 blas=2" "OPENBLAS_NUM_THREADS=2 $py $peers/pytorch_dqn_edgelist.py 1 60"
+add "python edgelist    torch=1 blas=2" "$pin OPENBLAS_NUM_THREADS=2 $py $peers/pytorch_dqn_edgelist.py 1 60"
 for blas in 1 2; do
   for tt in 1 2; do
-    add "C++ dense+cache    torch=$tt blas=$blas" "OPENBLAS_NUM_THREADS=$blas $bin --torch-threads $tt"
-    add "C++ dense no cache torch=$tt blas=$blas" "OPENBLAS_NUM_THREADS=$blas $bin --torch-threads $tt --no-cache"
+    add "C++ dense+cache    torch=$tt blas=$blas" "$pin OPENBLAS_NUM_THREADS=$blas $bin --torch-threads $tt"
+    add "C++ dense no cache torch=$tt blas=$blas" "$pin OPENBLAS_NUM_THREADS=$blas $bin --torch-threads $tt --no-cache"
   done
 done
-# An environment that names OpenBLAS's kernels (these machines set OPENBLAS_CORETYPE=Haswell) also
-# gets the best configurations with OpenBLAS's own choice for the CPU, peers and firl alike.
-if [[ -n "${OPENBLAS_CORETYPE:-}" ]]; then
-  own="env -u OPENBLAS_CORETYPE"
+# OpenBLAS's own thread timeout (2^28 cycles of spinning), for the best configurations.
+if [[ "$timeout" != 28 ]]; then
+  add "python dense       torch=1 blas=2 timeout=28" "${pin/OPENBLAS_THREAD_TIMEOUT=$timeout/OPENBLAS_THREAD_TIMEOUT=28} OPENBLAS_NUM_THREADS=2 $py $peers/pytorch_dqn_dense.py 1"
+  add "C++ dense+cache    torch=1 blas=2 timeout=28" "${pin/OPENBLAS_THREAD_TIMEOUT=$timeout/OPENBLAS_THREAD_TIMEOUT=28} OPENBLAS_NUM_THREADS=2 $bin --torch-threads 1"
+fi
+# The best configurations with OpenBLAS's own choice, peers and firl alike, when it differs.
+if [[ "$kern" != own && "${kern,,}" != "${own_kern,,}" ]]; then
   for tt in 1 2; do
     add "python dense       torch=$tt blas=1 own" "$own OPENBLAS_NUM_THREADS=1 $py $peers/pytorch_dqn_dense.py $tt"
   done
   add "python dense       torch=1 blas=2 own" "$own OPENBLAS_NUM_THREADS=2 $py $peers/pytorch_dqn_dense.py 1"
   for blas in 1 2; do
-    add "C++ dense+cache    torch=1 blas=$blas own" "$own OPENBLAS_NUM_THREADS=$blas $bin --torch-threads 1"
+    add "C++ dense+cache    torch=1 blas=$blas own" "$own OPENBLAS_NUM_THREADS=$blas $bin --torch-threads 1 --kernels openblas"
   done
 fi
 
@@ -70,7 +87,11 @@ for i in "${!names[@]}"; do
 done
 echo "(x dense peer: ratio of medians to the best dense peer, $dense_name = $dense updates/s, in this run;"
 echo " batch 32 graphs x 25 nodes, hidden 256; $(nproc) cores; load at end: $(cut -d' ' -f1-3 /proc/loadavg))"
-if [[ -n "${OPENBLAS_CORETYPE:-}" ]]; then
-  echo "(OpenBLAS kernels: OPENBLAS_CORETYPE=$OPENBLAS_CORETYPE from the environment; rows ending in 'own': unset,"
-  echo " OpenBLAS's own choice: $(env -u OPENBLAS_CORETYPE OPENBLAS_NUM_THREADS=1 "$bin" --iters 1 2>/dev/null | sed -n 's/.*(OpenBLAS, \([A-Za-z0-9]*\) kernels.*/\1/p'))"
+if [[ "$kern" == own ]]; then
+  echo "(OpenBLAS thread timeout 2^$timeout cycles but in rows marked timeout=28; kernels: its own choice for this CPU, $own_kern)"
+else
+  src="learner.blas_kernels auto"
+  [[ -n "${OPENBLAS_CORETYPE:-}" ]] && src="OPENBLAS_CORETYPE in the environment"
+  echo "(OpenBLAS thread timeout 2^$timeout cycles but in rows marked timeout=28; kernels: $kern, from $src;"
+  echo " rows ending in 'own': OpenBLAS's own choice for this CPU, $own_kern)"
 fi

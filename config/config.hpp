@@ -90,6 +90,15 @@ struct LearnerConfig {
   uint32_t weights_every = 50;      // publish weights every K updates (and at episode ends)
   bool deterministic = true;        // rounds wait for a due weight push (the update overlaps the next round)
   int threads = 1;                  // libtorch intra-op threads
+  // OpenBLAS under libtorch, applied by firl-learner (it sets the variables and re-executes
+  // itself: OpenBLAS reads them at load time); a variable already in the environment wins.
+  // blas_kernels (OPENBLAS_CORETYPE): auto = Haswell on a CPU with AVX2 and no AVX-512, OpenBLAS's
+  // own choice otherwise; openblas = its own choice; or a core name (Haswell, SkylakeX, Zen, ...).
+  std::string blas_kernels = "auto";
+  uint32_t blas_threads = 2;        // OPENBLAS_NUM_THREADS; 0: OpenBLAS's default (one per core)
+  // OPENBLAS_THREAD_TIMEOUT: an idle worker spins 2^n cycles before it sleeps (OpenBLAS: n = 28,
+  // ~0.1 s, a core the agents need); 0: OpenBLAS's default
+  uint32_t blas_thread_timeout = 4;
   uint32_t checkpoint_every = 1;    // episodes between checkpoints
 };
 

@@ -2,6 +2,7 @@
 // value and what is allowed; unknown keys are errors, never silently ignored.
 #include <yaml-cpp/yaml.h>
 
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -12,6 +13,14 @@
 
 namespace firl::config {
 namespace {
+
+// learner.blas_kernels: auto, openblas, or a core name as OPENBLAS_CORETYPE takes it.
+bool valid_blas_kernels(const std::string& s) {
+  if (s.empty() || s.size() > 32) return false;
+  for (char c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c))) return false;
+  return true;
+}
 
 // Renders a node's value for an error message.
 std::string show(const YAML::Node& n) {
@@ -258,11 +267,21 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
   ln.integer("weights_every", l.weights_every, 1, 100000000);
   ln.boolean("deterministic", l.deterministic);
   ln.integer("threads", l.threads, 1, 256);
+  ln.string("blas_kernels", l.blas_kernels);
+  ln.integer("blas_threads", l.blas_threads, 0, 256);
+  ln.integer("blas_thread_timeout", l.blas_thread_timeout, 0, 30);
   ln.integer("checkpoint_every", l.checkpoint_every, 1, 1000000);
   ln.finish();
   if (l.batch > l.buffer) ln.fail(root["learner"]["batch"] ? root["learner"]["batch"] : root, "batch",
                                   "expected at most learner.buffer (" + std::to_string(l.buffer) + ")",
                                   std::to_string(l.batch));
+  if (l.blas_thread_timeout > 0 && l.blas_thread_timeout < 4)
+    ln.fail(root["learner"]["blas_thread_timeout"], "blas_thread_timeout",
+            "expected 0 (OpenBLAS's default) or an integer in [4, 30]", std::to_string(l.blas_thread_timeout));
+  if (!valid_blas_kernels(l.blas_kernels))
+    ln.fail(root["learner"]["blas_kernels"], "blas_kernels",
+            "expected auto, openblas or an OpenBLAS core name (letters and digits: Haswell, SkylakeX, Zen, ...)",
+            l.blas_kernels);
   if (l.eps_min > l.eps_max) ln.fail(root["learner"]["eps_min"] ? root["learner"]["eps_min"] : root, "eps_min",
                                      "expected at most eps_max", std::to_string(l.eps_min));
 
@@ -497,6 +516,9 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "weights_every" << YAML::Value << l.weights_every;
   e << YAML::Key << "deterministic" << YAML::Value << l.deterministic;
   e << YAML::Key << "threads" << YAML::Value << l.threads;
+  e << YAML::Key << "blas_kernels" << YAML::Value << l.blas_kernels;
+  e << YAML::Key << "blas_threads" << YAML::Value << l.blas_threads;
+  e << YAML::Key << "blas_thread_timeout" << YAML::Value << l.blas_thread_timeout;
   e << YAML::Key << "checkpoint_every" << YAML::Value << l.checkpoint_every;
   e << YAML::EndMap;
   e << YAML::Key << "dds" << YAML::Value << YAML::BeginMap;

@@ -16,7 +16,7 @@ services:
   learner:
     image: firl:full
     entrypoint: ["firl-learner", "--config", "/config/swarm.yaml", "--out", "/runs/train"]
-    environment: { <<: *env, OPENBLAS_NUM_THREADS: "2" }
+    environment: *env
     volumes: ["./swarm.yaml:/config/swarm.yaml:ro", "runs:/runs"]
     networks: [swarm]
   coordinator:

@@ -55,6 +55,12 @@ learner:
                         # round) and for every agent's exports and decision (up to 30 s each):
                         # repeatable given the seed, slower under load
   threads: 1
+  # OpenBLAS under libtorch (an OPENBLAS_* variable in the environment wins):
+  blas_kernels: auto    # auto (Haswell's on an AVX2 CPU without AVX-512, else OpenBLAS's own
+                        # choice) | openblas (its own choice) | a core name (Haswell, SkylakeX, Zen, ...)
+  blas_threads: 2       # OpenBLAS threads; 0: one per core
+  blas_thread_timeout: 4  # an idle OpenBLAS thread spins 2^n cycles before it sleeps (4..30; 0:
+                        # OpenBLAS's 28, ~0.1 s of a core the agents need after every update)
 dds:
   profile: local        # local (UDP on 127.0.0.1) | local-shm (+ shared memory) | local-udp | network | discovery-server
   domain: 0             # FIRL_DOMAIN overrides

@@ -110,10 +110,6 @@ int Supervisor::run(const std::function<void()>& tick) {
     }
     return identity(a, "agent-" + std::to_string(id));
   };
-  std::map<std::string, std::string> learner_env = plan_.env;
-  // OpenBLAS 2 threads: fastest here (bench/), unless the caller's environment says otherwise.
-  if (!learner_env.count("OPENBLAS_NUM_THREADS") && std::getenv("OPENBLAS_NUM_THREADS") == nullptr)
-    learner_env["OPENBLAS_NUM_THREADS"] = "2";
 
   // The discovery server before everyone (if asked): clients only find each other through it.
   std::unique_ptr<Child> discovery_server;
@@ -139,7 +135,7 @@ int Supervisor::run(const std::function<void()>& tick) {
   }
   std::unique_ptr<Child> learner;
   uint32_t learner_restarts = 0;
-  if (plan_.train) learner = std::make_unique<Child>(learner_argv(plan_.resume), learner_env, log_dir_ + "/learner.log", "learner");
+  if (plan_.train) learner = std::make_unique<Child>(learner_argv(plan_.resume), plan_.env, log_dir_ + "/learner.log", "learner");
   struct AgentSlot {
     std::unique_ptr<Child> child;
     uint32_t restarts = 0;
@@ -244,7 +240,7 @@ int Supervisor::run(const std::function<void()>& tick) {
       } else {
         say("the learner exited (status " + std::to_string(learner->status()) +
             "); restarting it from its checkpoint (the coordinator plays the unfinished episode again)");
-        learner = std::make_unique<Child>(learner_argv(true), learner_env, log_dir_ + "/learner.log", "learner");
+        learner = std::make_unique<Child>(learner_argv(true), plan_.env, log_dir_ + "/learner.log", "learner");
         ++learner_restarts;
         ++restarts_;
       }

@@ -14,8 +14,9 @@ target_link_libraries(firl_qnet_torch PUBLIC firl_policy firl_protocol ${TORCH_L
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dqn.cpp)
   add_library(firl_dqn
     dqn.cpp
+    blas.cpp
   )
-  target_link_libraries(firl_dqn PUBLIC firl_replay firl_policy firl_protocol PRIVATE firl_qnet_torch)
+  target_link_libraries(firl_dqn PUBLIC firl_replay firl_policy firl_protocol PRIVATE firl_qnet_torch ${CMAKE_DL_LIBS})
 endif()
 
 # --- executables (lead) ---

@@ -1,7 +1,6 @@
 // DqnTrainer: the DQN update, epsilon schedule, weights export and checkpoints (see dqn.hpp).
 #include "learner/dqn.hpp"
 
-#include <dlfcn.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -401,18 +400,5 @@ void DqnTrainer::set_episode(uint32_t episode) { impl_->episode = episode; }
 uint32_t DqnTrainer::version() const { return impl_->version; }
 void DqnTrainer::set_version(uint32_t version) { impl_->version = version; }
 void DqnTrainer::set_target_cache(bool on) { impl_->target_cache = on; }
-
-std::string blas_description() {
-  using CoreName = char* (*)();
-  using Threads = int (*)();
-  auto core = reinterpret_cast<CoreName>(::dlsym(RTLD_DEFAULT, "openblas_get_corename"));
-  auto threads = reinterpret_cast<Threads>(::dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
-  if (core == nullptr) return "a BLAS other than OpenBLAS";
-  std::string s = std::string("OpenBLAS, ") + core() + " kernels";
-  if (threads != nullptr) s += ", " + std::to_string(threads()) + " threads";
-  if (const char* forced = std::getenv("OPENBLAS_CORETYPE"); forced != nullptr && *forced != 0)
-    s += std::string(" (OPENBLAS_CORETYPE=") + forced + " from the environment)";
-  return s;
-}
 
 }  // namespace firl::learner

@@ -86,10 +86,4 @@ class DqnTrainer {
   std::unique_ptr<Impl> impl_;
 };
 
-// The BLAS under libtorch, for logs: "OpenBLAS, Haswell kernels, 2 threads (OPENBLAS_CORETYPE=Haswell
-// from the environment)". OpenBLAS picks its kernels for the CPU unless OPENBLAS_CORETYPE names
-// them; on these machines the environment names Haswell (AVX2) while OpenBLAS's own choice,
-// Cooperlake (AVX-512), updates ~1.3x faster (bench/README.md).
-std::string blas_description();
-
 }  // namespace firl::learner

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "dds/endpoint.hpp"
+#include "learner/blas.hpp"
 #include "learner/dqn.hpp"
 #include "policy/policy_weights.hpp"
 

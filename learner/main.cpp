@@ -7,6 +7,7 @@
 
 #include "config/config.hpp"
 #include "launch/signals.hpp"
+#include "learner/blas.hpp"
 #include "learner/learner_node.hpp"
 
 int main(int argc, char** argv) {
@@ -35,6 +36,10 @@ int main(int argc, char** argv) {
     if (seed >= 0) opt.config.seed = static_cast<uint64_t>(seed);
     if (domain >= 0) opt.config.dds.domain = static_cast<uint32_t>(domain);
     if (!identity.empty()) opt.config.dds.security.identity = identity;
+    // OpenBLAS read its settings before main(): set learner.blas_*'s and start again.
+    std::string exec_error;
+    firl::learner::apply_blas_settings(opt.config.learner, argv, &exec_error);
+    if (!exec_error.empty()) std::fprintf(stderr, "firl-learner: warning: %s\n", exec_error.c_str());
     opt.out_dir = out;
     opt.resume = resume;
     opt.init_policy = init_policy;

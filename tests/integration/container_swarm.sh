@@ -176,7 +176,7 @@ run() {  # run NAME IMAGE-ARGS...: one detached container on the test's network
      -v "$WORK/config:/config:ro" "$@" > /dev/null
 }
 T_SWARM=$(now)
-run learner -e OPENBLAS_NUM_THREADS=2 -v "$WORK/runs:/runs" "$RT_IMG" \
+run learner -v "$WORK/runs:/runs" "$RT_IMG" \
     /opt/firl/bin/firl-learner --config /config/swarm.yaml --out /runs/train || fail "cannot start the learner"
 run coordinator -v "$WORK/runs:/runs" "$RT_IMG" \
     /opt/firl/bin/firl-coordinator --config /config/swarm.yaml --mode train --out /runs/train ||

@@ -11,7 +11,8 @@ namespace firl::testing {
 
 using namespace std::chrono_literals;
 
-inline Env learner_env(int domain) { return {{"FIRL_DOMAIN", std::to_string(domain)}, {"OPENBLAS_NUM_THREADS", "2"}}; }
+// No OPENBLAS_* here: the learner sets them from learner.blas_* (test_learner_process checks it).
+inline Env learner_env(int domain) { return {{"FIRL_DOMAIN", std::to_string(domain)}}; }
 
 struct Training {
   std::string dir;          // learner output in dir/learner, coordinator's in dir/coordinator

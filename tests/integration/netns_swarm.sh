@@ -66,7 +66,7 @@ dds:
 $SERVER_LINE
 YAML
 export FIRL_DOMAIN=$(( $$ % 100 + 100 ))
-ip netns exec "${TAG}h1" env OPENBLAS_NUM_THREADS=2 "$BIN/firl-learner" --config "$WORK/swarm.yaml" --out "$WORK/run" > "$WORK/learner.log" 2>&1 &
+ip netns exec "${TAG}h1" "$BIN/firl-learner" --config "$WORK/swarm.yaml" --out "$WORK/run" > "$WORK/learner.log" 2>&1 &
 PIDS+=($!)
 for id in $(seq 0 8); do
   host=$(( 2 + id / 3 ))

@@ -21,6 +21,7 @@
 
 #include "harness.hpp"
 #include "learner_fixture.hpp"
+#include "learner/blas.hpp"
 
 using namespace firl;
 using namespace firl::testing;
@@ -47,7 +48,7 @@ Rows without_wall(Rows rows) { return without(std::move(rows), "wall_s"); }
 TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
   const std::string dir = run_dir("learner_repeatable");
   const Env env = learner_env(141);
-  const std::string cfg = config("learner9.yaml");
+  const std::string cfg = firl::testing::config("learner9.yaml");
   Training a{dir + "/inproc_a", 0, {}}, b{dir + "/inproc_b", 0, {}}, p{dir + "/processes", 9, {}};
   ASSERT_NO_FATAL_FAILURE(train(a, cfg, env));
   ASSERT_NO_FATAL_FAILURE(train(b, cfg, env));
@@ -70,10 +71,20 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
   EXPECT_GT(std::stod(ra[2][loss]), 0.0);
   // The learner announced, ahead of every step's updates, the weights version they left (the
   // coordinator's next round asked the agents for it): it logs an error for any other.
+  // Each learner ran OpenBLAS as learner.blas_* say (it re-executed itself with the variables set):
+  // the kernels of blas_kernels auto (or the environment's), 2 threads, a 2^4-cycle thread timeout.
+  const char* env_kernels = std::getenv("OPENBLAS_CORETYPE");
+  const std::string kernels = env_kernels != nullptr && *env_kernels != 0 ? env_kernels
+                                                                          : learner::wanted_blas_kernels("auto");
   for (const Training* t : {&a, &b, &p}) {
     const std::string log = slurp(t->dir + "/learner.log");
     EXPECT_EQ(log.find("announced"), std::string::npos) << log;
     EXPECT_NE(log.find("episode 1:"), std::string::npos) << log;
+    EXPECT_NE(log.find(kernels.empty() ? std::string("OpenBLAS's own kernels") : "OPENBLAS_CORETYPE=" + kernels),
+              std::string::npos)
+        << log;
+    EXPECT_NE(log.find(" kernels, 2 threads ("), std::string::npos) << log;
+    EXPECT_NE(log.find("OPENBLAS_THREAD_TIMEOUT=4 from learner.blas_thread_timeout"), std::string::npos) << log;
   }
   // Every agent process ended cleanly, telling how many of its best-effort exports it re-sent
   // (agent_node.cpp, kExportResendMs): a lost one was re-sent, and the trajectories above are the same.
@@ -102,7 +113,7 @@ TEST_P(LearnerResume, ResumedTrainingEqualsUninterrupted) {
   const Interruption& how = GetParam();
   const std::string dir = run_dir(std::string("learner_resume_") + how.name);
   const Env env = learner_env(how.domain);
-  const std::string cfg = config("learner9_resume.yaml");
+  const std::string cfg = firl::testing::config("learner9_resume.yaml");
 
   // The reference: episodes 0..2 without interruption.
   Training whole{dir + "/whole", 0, {}};

@@ -320,7 +320,7 @@ TEST(Security, LaunchTrainsASecureSwarm) {
         "record: {enabled: true, file: run.mcap}\n"
         "launch: {mode: train, out: " + dir + "/" + out + "}\n"
         "dds:\n  security: {enabled: true, dir: " + dir + "/pki}\n");
-    launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "173"}, {"OPENBLAS_NUM_THREADS", "2"}},
+    launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "173"}},
                        dir + "/" + out + ".log");
     // Watched while it runs: one that hit the pairing limit is stopped at once (firl stops its
     // children), not left to wait out its deadlines.

@@ -75,6 +75,16 @@ TEST(Config, BadValuesAreRejectedWithWhatIsAllowed) {
             std::string::npos);
   EXPECT_NE(error_of("dds:\n  export_margin: -1\n").find("key 'export_margin'"), std::string::npos);
   EXPECT_NE(error_of("dds:\n  export_slack: -2\n").find("key 'export_slack'"), std::string::npos);
+  std::string e = error_of("learner:\n  blas_kernels: Has well\n");
+  EXPECT_NE(e.find("t.yaml:2: key 'blas_kernels': expected auto, openblas or an OpenBLAS core name"), std::string::npos)
+      << e;
+  EXPECT_NE(e.find("got 'Has well'"), std::string::npos) << e;
+  EXPECT_NE(error_of("learner:\n  blas_kernels: [Haswell]\n").find("key 'blas_kernels': expected a string"),
+            std::string::npos);
+  EXPECT_NE(error_of("learner:\n  blas_thread_timeout: 2\n")
+                .find("key 'blas_thread_timeout': expected 0 (OpenBLAS's default) or an integer in [4, 30], got '2'"),
+            std::string::npos);
+  EXPECT_NE(error_of("learner:\n  blas_threads: -1\n").find("key 'blas_threads'"), std::string::npos);
 }
 
 TEST(Config, ComplexKeyIsAConfigError) {
@@ -129,6 +139,12 @@ TEST(Config, YamlRoundTripKeepsEveryValue) {
   EXPECT_EQ(load_string(to_yaml(load_string("dds: {export_scope: all, export_margin: 40}\n"))).dds.export_margin, 40.0);
   EXPECT_EQ(d.dds.export_slack, 8u);
   EXPECT_EQ(load_string(to_yaml(load_string("dds: {export_slack: 2}\n"))).dds.export_slack, 2u);
+  EXPECT_EQ(d.learner.blas_kernels, "auto");
+  EXPECT_EQ(d.learner.blas_threads, 2u);
+  EXPECT_EQ(d.learner.blas_thread_timeout, 4u);
+  EXPECT_EQ(load_string(to_yaml(load_string("learner: {blas_threads: 1, blas_thread_timeout: 0}\n"))).learner.blas_threads,
+            1u);
+  EXPECT_EQ(load_string(to_yaml(load_string("learner: {blas_kernels: SkylakeX}\n"))).learner.blas_kernels, "SkylakeX");
 }
 
 TEST(Config, SecuritySectionIsReadAndValidated) {

@@ -9,6 +9,7 @@
 #include <random>
 #include <set>
 
+#include "learner/blas.hpp"
 #include "learner/dqn.hpp"
 #include "learner/replay_buffer.hpp"
 #include "policy/qnet_eigen.hpp"
@@ -151,6 +152,58 @@ TEST(RingBuffer, CapacitySamplingAndRngState) {
   for (int k = 0; k < 5000; ++k)
     for (size_t i : buf.sample(2, rng)) ++counts[i];
   for (int c : counts) EXPECT_NEAR(c, 2000, 200);
+}
+
+// learner.blas_kernels: auto follows the CPU's flags (read here from /proc/cpuinfo, not from the
+// compiler's builtins the learner uses); openblas and core names pass through; an
+// OPENBLAS_CORETYPE in the environment is never replaced (so apply returns, with no exec).
+TEST(BlasKernels, SettingsAndTheEnvironment) {
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line, flags;
+  while (std::getline(cpuinfo, line))
+    if (line.rfind("flags", 0) == 0) {
+      flags = line + " ";
+      break;
+    }
+  ASSERT_FALSE(flags.empty());
+  auto has = [&](const char* f) { return flags.find(std::string(" ") + f + " ") != std::string::npos; };
+  const std::string expected = has("avx512f") ? "" : (has("avx2") && has("fma") ? "Haswell" : "");
+  EXPECT_EQ(fl::wanted_blas_kernels("auto"), expected) << flags;
+  EXPECT_EQ(fl::wanted_blas_kernels("openblas"), "");
+  EXPECT_EQ(fl::wanted_blas_kernels("SkylakeX"), "SkylakeX");
+
+  // Variables the environment names stay; apply_blas_settings returns (no exec) when it has
+  // nothing left to set.
+  const char* names[] = {"OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "OPENBLAS_THREAD_TIMEOUT", "FIRL_BLAS_SET"};
+  std::vector<std::pair<std::string, std::string>> saved;
+  for (const char* n : names)
+    if (const char* v = std::getenv(n)) saved.emplace_back(n, v);
+  ::setenv("OPENBLAS_CORETYPE", "Sandybridge", 1);
+  ::setenv("OPENBLAS_NUM_THREADS", "3", 1);
+  ::setenv("OPENBLAS_THREAD_TIMEOUT", "9", 1);
+  ::unsetenv("FIRL_BLAS_SET");
+  firl::config::LearnerConfig l;  // auto, 2 threads, timeout 4
+  std::string error;
+  char arg0[] = "test_learner";
+  char* argv[] = {arg0, nullptr};
+  fl::apply_blas_settings(l, argv, &error);
+  EXPECT_EQ(error, "");
+  EXPECT_STREQ(std::getenv("OPENBLAS_CORETYPE"), "Sandybridge");
+  EXPECT_STREQ(std::getenv("OPENBLAS_NUM_THREADS"), "3");
+  EXPECT_STREQ(std::getenv("OPENBLAS_THREAD_TIMEOUT"), "9");
+  EXPECT_NE(fl::blas_description().find(
+                "OPENBLAS_CORETYPE=Sandybridge, OPENBLAS_NUM_THREADS=3, OPENBLAS_THREAD_TIMEOUT=9 from the environment"),
+            std::string::npos)
+      << fl::blas_description();
+  for (const char* n : names) ::unsetenv(n);
+  l.blas_kernels = "openblas";
+  l.blas_threads = 0;
+  l.blas_thread_timeout = 0;
+  fl::apply_blas_settings(l, argv, &error);  // OpenBLAS's own choices: nothing to set
+  EXPECT_EQ(error, "");
+  EXPECT_EQ(std::getenv("FIRL_BLAS_SET"), nullptr);
+  EXPECT_NE(fl::blas_description().find("(OpenBLAS's own kernels)"), std::string::npos) << fl::blas_description();
+  for (const auto& [n, v] : saved) ::setenv(n.c_str(), v.c_str(), 1);
 }
 
 TEST(DqnTrainer, EpsilonSchedule) {
