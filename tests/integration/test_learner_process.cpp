@@ -16,6 +16,7 @@
 
 #include <signal.h>
 
+#include <cstdlib>
 #include <regex>
 #include <vector>
 
@@ -72,7 +73,7 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
   // The learner announced, ahead of every step's updates, the weights version they left (the
   // coordinator's next round asked the agents for it): it logs an error for any other.
   // Each learner ran OpenBLAS as learner.blas_* say (it re-executed itself with the variables set):
-  // the kernels of blas_kernels auto (or the environment's), 2 threads, a 2^4-cycle thread timeout.
+  // the kernels of blas_kernels auto, 2 threads, a 2^4-cycle thread timeout (or the environment's).
   const char* env_kernels = std::getenv("OPENBLAS_CORETYPE");
   const std::string kernels = env_kernels != nullptr && *env_kernels != 0 ? env_kernels
                                                                           : learner::wanted_blas_kernels("auto");
@@ -83,8 +84,10 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
     EXPECT_NE(log.find(kernels.empty() ? std::string("OpenBLAS's own kernels") : "OPENBLAS_CORETYPE=" + kernels),
               std::string::npos)
         << log;
-    EXPECT_NE(log.find(" kernels, 2 threads ("), std::string::npos) << log;
-    EXPECT_NE(log.find("OPENBLAS_THREAD_TIMEOUT=4 from learner.blas_thread_timeout"), std::string::npos) << log;
+    if (std::getenv("OPENBLAS_NUM_THREADS") == nullptr)
+      EXPECT_NE(log.find(" kernels, 2 threads ("), std::string::npos) << log;
+    if (std::getenv("OPENBLAS_THREAD_TIMEOUT") == nullptr)
+      EXPECT_NE(log.find("OPENBLAS_THREAD_TIMEOUT=4 from learner.blas_thread_timeout"), std::string::npos) << log;
   }
   // Every agent process ended cleanly, telling how many of its best-effort exports it re-sent
   // (agent_node.cpp, kExportResendMs): a lost one was re-sent, and the trajectories above are the same.
