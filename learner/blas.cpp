@@ -42,15 +42,20 @@ void apply_blas_settings(const config::LearnerConfig& l, char** argv, std::strin
       {"OPENBLAS_THREAD_TIMEOUT", l.blas_thread_timeout > 0 ? std::to_string(l.blas_thread_timeout) : "",
        "learner.blas_thread_timeout"}};
   std::string set;  // "OPENBLAS_CORETYPE=Haswell from ...; ..."
+  std::vector<const char*> variables;
   for (const Setting& s : wanted) {
     if (s.value.empty() || in_environment(s.variable)) continue;
     ::setenv(s.variable, s.value.c_str(), 1);
+    variables.push_back(s.variable);
     set += (set.empty() ? "" : "; ") + std::string(s.variable) + "=" + s.value + " from " + s.why;
   }
   if (set.empty()) return;
   ::setenv("FIRL_BLAS_SET", set.c_str(), 1);
   ::execv("/proc/self/exe", argv);
   const int err = errno;
+  // Still the OpenBLAS of before: the environment says so again, for the log and any child.
+  for (const char* v : variables) ::unsetenv(v);
+  ::unsetenv("FIRL_BLAS_SET");
   if (error != nullptr)
     *error = "could not re-execute /proc/self/exe to apply " + set + " (" + std::strerror(err) +
              "): OpenBLAS keeps the settings it started with";

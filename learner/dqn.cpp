@@ -1,7 +1,6 @@
 // DqnTrainer: the DQN update, epsilon schedule, weights export and checkpoints (see dqn.hpp).
 #include "learner/dqn.hpp"
 
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
