@@ -51,13 +51,22 @@ void apply_blas_settings(const config::LearnerConfig& l, char** argv, std::strin
   }
   if (set.empty()) return;
   ::setenv("FIRL_BLAS_SET", set.c_str(), 1);
-  ::execv("/proc/self/exe", argv);
-  const int err = errno;
+  // The binary's own path, not /proc/self/exe: the process keeps its name (ps, top, pgrep).
+  char path[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", path, sizeof path - 1);
+  int err = ENAMETOOLONG;
+  if (n > 0 && static_cast<size_t>(n) < sizeof path - 1) {
+    path[n] = 0;
+    ::execv(path, argv);
+    err = errno;
+  } else if (n < 0) {
+    err = errno;
+  }
   // Still the OpenBLAS of before: the environment says so again, for the log and any child.
   for (const char* v : variables) ::unsetenv(v);
   ::unsetenv("FIRL_BLAS_SET");
   if (error != nullptr)
-    *error = "could not re-execute /proc/self/exe to apply " + set + " (" + std::strerror(err) +
+    *error = "could not re-execute this program (/proc/self/exe) to apply " + set + " (" + std::strerror(err) +
              "): OpenBLAS keeps the settings it started with";
 }
 

@@ -27,7 +27,8 @@ std::string wanted_blas_kernels(const std::string& setting);
 // Applies learner.blas_kernels, blas_threads and blas_thread_timeout to this process. Each one
 // whose variable is already in the environment stays as the environment says; each other one is
 // set (FIRL_BLAS_SET says which, for blas_description). If any was set, the process is replaced by
-// /proc/self/exe with `argv`: same pid, so a supervisor keeps tracking it. Returns when nothing
+// its own binary (the path /proc/self/exe links to) with `argv`: same pid and name, so a
+// supervisor keeps tracking it. Returns when nothing
 // needed setting, or when that exec failed, with the reason in `error`.
 void apply_blas_settings(const config::LearnerConfig& learner, char** argv, std::string* error);
 

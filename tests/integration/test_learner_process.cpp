@@ -1,5 +1,6 @@
 // firl-learner as a process with firl-coordinator (and firl-agent processes), on domains 141
-// and 143 of their own (test_learner_process_learning.cpp, label system, uses 142):
+// and 143 of their own (test_learner_process_learning.cpp, label system, uses 142); 146 for the
+// re-exec that applies learner.blas_*:
 //   (a) deterministic training is repeatable: two in-process runs with the same seed write the
 //       same train_episodes.csv (wall_s aside), and the same training with 9 agent processes
 //       gives the same episodes (coverage, reward, loss, updates ...) as in-process; the
@@ -98,6 +99,32 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
   // Round by round, too.
   EXPECT_EQ(slurp(a.dir + "/coordinator/steps.csv"), slurp(b.dir + "/coordinator/steps.csv"));
   EXPECT_EQ(slurp(a.dir + "/coordinator/steps.csv"), slurp(p.dir + "/coordinator/steps.csv"));
+}
+
+// learner.blas_* reach OpenBLAS because firl-learner re-executes itself with OPENBLAS_* set: the
+// process keeps its pid (firl launch tracks it) and its name (ps, top), and its environment then
+// holds what it set. Domain 146; no coordinator: the learner waits for one, and is stopped.
+TEST(LearnerProcess, ReExecutesItselfWithOpenBlasSettingsKeepingPidAndName) {
+  const std::string dir = run_dir("learner_reexec");
+  const char* names[] = {"OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "OPENBLAS_THREAD_TIMEOUT"};
+  bool all_in_env = true;
+  for (const char* n : names) all_in_env = all_in_env && std::getenv(n) != nullptr && *std::getenv(n) != 0;
+  if (all_in_env) GTEST_SKIP() << "every OPENBLAS_* variable is set by this test's environment: nothing to re-execute";
+  launch::Child learner({bin("firl-learner"), "--config", firl::testing::config("learner9.yaml"), "--out", dir + "/learner"},
+                        learner_env(146), dir + "/learner.log");
+  const std::string environ = "/proc/" + std::to_string(learner.pid()) + "/environ";
+  ASSERT_TRUE(eventually([&] { return slurp(environ).find("FIRL_BLAS_SET=") != std::string::npos; }, 20s))
+      << slurp(dir + "/learner.log");
+  const std::string env = slurp(environ);
+  if (std::getenv("OPENBLAS_THREAD_TIMEOUT") == nullptr)
+    EXPECT_NE(env.find(std::string("OPENBLAS_THREAD_TIMEOUT=4") + '\0'), std::string::npos);
+  if (std::getenv("OPENBLAS_NUM_THREADS") == nullptr)
+    EXPECT_NE(env.find(std::string("OPENBLAS_NUM_THREADS=2") + '\0'), std::string::npos);
+  EXPECT_EQ(slurp("/proc/" + std::to_string(learner.pid()) + "/comm"), "firl-learner\n");
+  ASSERT_TRUE(eventually([&] { return slurp(dir + "/learner.log").find("OpenBLAS, ") != std::string::npos; }, 30s))
+      << slurp(dir + "/learner.log");
+  EXPECT_TRUE(learner.running());
+  EXPECT_EQ(learner.stop(), 0) << slurp(dir + "/learner.log");
 }
 
 // How the learner is interrupted in episode 1: killed (no last save), or stopped (it saves the
