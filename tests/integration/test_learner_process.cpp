@@ -71,13 +71,13 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
   const size_t updates = column(ra, "updates"), loss = column(ra, "loss");
   EXPECT_GT(std::stoul(ra[2][updates]), std::stoul(ra[1][updates]));
   EXPECT_GT(std::stod(ra[2][loss]), 0.0);
-  // The learner announced, ahead of every step's updates, the weights version they left (the
-  // coordinator's next round asked the agents for it): it logs an error for any other.
   // Each learner ran OpenBLAS as learner.blas_* say (it re-executed itself with the variables set):
   // the kernels of blas_kernels auto, 2 threads, a 2^4-cycle thread timeout (or the environment's).
   const char* env_kernels = std::getenv("OPENBLAS_CORETYPE");
   const std::string kernels = env_kernels != nullptr && *env_kernels != 0 ? env_kernels
                                                                           : learner::wanted_blas_kernels("auto");
+  // The learner announced, ahead of every step's updates, the weights version they left (the
+  // coordinator's next round asked the agents for it): it logs an error for any other.
   for (const Training* t : {&a, &b, &p}) {
     const std::string log = slurp(t->dir + "/learner.log");
     EXPECT_EQ(log.find("announced"), std::string::npos) << log;
@@ -106,10 +106,10 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
 // holds what it set. Domain 146; no coordinator: the learner waits for one, and is stopped.
 TEST(LearnerProcess, ReExecutesItselfWithOpenBlasSettingsKeepingPidAndName) {
   const std::string dir = run_dir("learner_reexec");
-  const char* names[] = {"OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "OPENBLAS_THREAD_TIMEOUT"};
-  bool all_in_env = true;
-  for (const char* n : names) all_in_env = all_in_env && std::getenv(n) != nullptr && *std::getenv(n) != 0;
-  if (all_in_env) GTEST_SKIP() << "every OPENBLAS_* variable is set by this test's environment: nothing to re-execute";
+  auto in_env = [](const char* n) { return std::getenv(n) != nullptr && *std::getenv(n) != 0; };
+  const bool sets_something = (!in_env("OPENBLAS_CORETYPE") && !learner::wanted_blas_kernels("auto").empty()) ||
+                              !in_env("OPENBLAS_NUM_THREADS") || !in_env("OPENBLAS_THREAD_TIMEOUT");
+  if (!sets_something) GTEST_SKIP() << "this test's environment sets every OPENBLAS_* the learner would: no re-exec";
   launch::Child learner({bin("firl-learner"), "--config", firl::testing::config("learner9.yaml"), "--out", dir + "/learner"},
                         learner_env(146), dir + "/learner.log");
   const std::string environ = "/proc/" + std::to_string(learner.pid()) + "/environ";
