@@ -15,6 +15,10 @@
 #include <thread>
 
 #include "launch/process.hpp"
+#ifdef FIRL_LEARNER_BLAS
+#include "config/config.hpp"
+#include "learner/blas.hpp"
+#endif
 
 namespace firl::launch {
 
@@ -110,6 +114,19 @@ int Supervisor::run(const std::function<void()>& tick) {
     }
     return identity(a, "agent-" + std::to_string(id));
   };
+  // The learner's OpenBLAS settings (learner.blas_*) in its environment, so that it starts with
+  // them and needs no re-exec of its own (learner/blas.hpp says why that matters).
+  std::map<std::string, std::string> learner_env = plan_.env;
+#ifdef FIRL_LEARNER_BLAS
+  if (plan_.train) {
+    try {
+      for (const auto& [k, v] : learner::blas_environment(config::load_file(plan_.config_file).learner))
+        learner_env.emplace(k, v);
+    } catch (const std::exception& e) {
+      say(std::string("the learner's OpenBLAS settings: ") + e.what() + " (the learner applies them itself)");
+    }
+  }
+#endif
 
   // The discovery server before everyone (if asked): clients only find each other through it.
   std::unique_ptr<Child> discovery_server;
@@ -135,7 +152,7 @@ int Supervisor::run(const std::function<void()>& tick) {
   }
   std::unique_ptr<Child> learner;
   uint32_t learner_restarts = 0;
-  if (plan_.train) learner = std::make_unique<Child>(learner_argv(plan_.resume), plan_.env, log_dir_ + "/learner.log", "learner");
+  if (plan_.train) learner = std::make_unique<Child>(learner_argv(plan_.resume), learner_env, log_dir_ + "/learner.log", "learner");
   struct AgentSlot {
     std::unique_ptr<Child> child;
     uint32_t restarts = 0;
@@ -240,7 +257,7 @@ int Supervisor::run(const std::function<void()>& tick) {
       } else {
         say("the learner exited (status " + std::to_string(learner->status()) +
             "); restarting it from its checkpoint (the coordinator plays the unfinished episode again)");
-        learner = std::make_unique<Child>(learner_argv(true), plan_.env, log_dir_ + "/learner.log", "learner");
+        learner = std::make_unique<Child>(learner_argv(true), learner_env, log_dir_ + "/learner.log", "learner");
         ++learner_restarts;
         ++restarts_;
       }

@@ -6,6 +6,10 @@ add_library(firl_replay
 )
 target_link_libraries(firl_replay PUBLIC firl_protocol)
 
+# OpenBLAS's settings for the learner (torch-free: firl launch uses it too).
+add_library(firl_blas blas.cpp)
+target_link_libraries(firl_blas PUBLIC firl_config PRIVATE ${CMAKE_DL_LIBS})
+
 add_library(firl_qnet_torch
   qnet_torch.cpp
 )
@@ -14,9 +18,8 @@ target_link_libraries(firl_qnet_torch PUBLIC firl_policy firl_protocol ${TORCH_L
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dqn.cpp)
   add_library(firl_dqn
     dqn.cpp
-    blas.cpp
   )
-  target_link_libraries(firl_dqn PUBLIC firl_replay firl_policy firl_protocol PRIVATE firl_qnet_torch ${CMAKE_DL_LIBS})
+  target_link_libraries(firl_dqn PUBLIC firl_replay firl_policy firl_protocol firl_blas PRIVATE firl_qnet_torch)
 endif()
 
 # --- executables (lead) ---

@@ -29,7 +29,7 @@ std::string wanted_blas_kernels(const std::string& setting) {
   return "";
 }
 
-void apply_blas_settings(const config::LearnerConfig& l, char** argv, std::string* error) {
+std::map<std::string, std::string> blas_environment(const config::LearnerConfig& l) {
   struct Setting {
     const char* variable;
     std::string value;  // empty: OpenBLAS's own default
@@ -41,16 +41,21 @@ void apply_blas_settings(const config::LearnerConfig& l, char** argv, std::strin
       {"OPENBLAS_NUM_THREADS", l.blas_threads > 0 ? std::to_string(l.blas_threads) : "", "learner.blas_threads"},
       {"OPENBLAS_THREAD_TIMEOUT", l.blas_thread_timeout > 0 ? std::to_string(l.blas_thread_timeout) : "",
        "learner.blas_thread_timeout"}};
+  std::map<std::string, std::string> env;
   std::string set;  // "OPENBLAS_CORETYPE=Haswell from ...; ..."
-  std::vector<const char*> variables;
   for (const Setting& s : wanted) {
     if (s.value.empty() || in_environment(s.variable)) continue;
-    ::setenv(s.variable, s.value.c_str(), 1);
-    variables.push_back(s.variable);
+    env[s.variable] = s.value;
     set += (set.empty() ? "" : "; ") + std::string(s.variable) + "=" + s.value + " from " + s.why;
   }
-  if (set.empty()) return;
-  ::setenv("FIRL_BLAS_SET", set.c_str(), 1);
+  if (!set.empty()) env["FIRL_BLAS_SET"] = set;
+  return env;
+}
+
+void apply_blas_settings(const config::LearnerConfig& l, char** argv, std::string* error) {
+  const std::map<std::string, std::string> env = blas_environment(l);
+  if (env.empty()) return;
+  for (const auto& [k, v] : env) ::setenv(k.c_str(), v.c_str(), 1);
   // The binary's own path, not /proc/self/exe: the process keeps its name (ps, top, pgrep).
   char path[4096];
   const ssize_t n = ::readlink("/proc/self/exe", path, sizeof path - 1);
@@ -63,11 +68,10 @@ void apply_blas_settings(const config::LearnerConfig& l, char** argv, std::strin
     err = errno;
   }
   // Still the OpenBLAS of before: the environment says so again, for the log and any child.
-  for (const char* v : variables) ::unsetenv(v);
-  ::unsetenv("FIRL_BLAS_SET");
+  for (const auto& [k, v] : env) ::unsetenv(k.c_str());
   if (error != nullptr)
-    *error = "could not re-execute this program (/proc/self/exe) to apply " + set + " (" + std::strerror(err) +
-             "): OpenBLAS keeps the settings it started with";
+    *error = "could not re-execute this program (/proc/self/exe) to apply " + env.at("FIRL_BLAS_SET") + " (" +
+             std::strerror(err) + "): OpenBLAS keeps the settings it started with";
 }
 
 std::string blas_description() {

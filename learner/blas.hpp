@@ -11,6 +11,7 @@
 // - thread timeout: after each call a worker thread spins (sched_yield) for 2^n cycles before it
 //   sleeps, n = 28 by default (~0.1 s). An update every round keeps it spinning all the time, on a
 //   core the agents' processes need: a third of bench_learner's CPU was sched_yield.
+#include <map>
 #include <string>
 
 namespace firl::config {
@@ -23,6 +24,14 @@ namespace firl::learner {
 // OpenBLAS's own choice. auto: "Haswell" on a CPU with AVX2 and FMA but no AVX-512, else "";
 // openblas: ""; anything else is a core name, returned as given.
 std::string wanted_blas_kernels(const std::string& setting);
+
+// The environment variables that apply learner.blas_kernels, blas_threads and blas_thread_timeout
+// to a process started with this process's environment: each OPENBLAS_* the environment does not
+// set already, plus FIRL_BLAS_SET, which says what was set and why (for blas_description). Empty
+// when there is nothing to set. `firl launch` starts the learner with them, so that it needs no
+// re-exec: a learner that started ~1 s late, after its re-exec, left its weights writer unmatched
+// with the recorder under DDS-Security in 3 of 8 runs of Security.LaunchTrainsASecureSwarm.
+std::map<std::string, std::string> blas_environment(const config::LearnerConfig& learner);
 
 // Applies learner.blas_kernels, blas_threads and blas_thread_timeout to this process. Each one
 // whose variable is already in the environment stays as the environment says; each other one is
