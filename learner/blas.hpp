@@ -29,7 +29,7 @@ std::string wanted_blas_kernels(const std::string& setting);
 // to a process started with this process's environment: each OPENBLAS_* the environment does not
 // set already, plus FIRL_BLAS_SET, which says what was set and why (for blas_description). Empty
 // when there is nothing to set. `firl launch` starts the learner with them, so that it needs no
-// re-exec: a learner that started ~1 s late, after its re-exec, left its weights writer unmatched
+// re-exec: a learner that joined later, after its re-exec, left its weights writer unmatched
 // with the recorder under DDS-Security in 3 of 8 runs of Security.LaunchTrainsASecureSwarm.
 std::map<std::string, std::string> blas_environment(const config::LearnerConfig& learner);
 
