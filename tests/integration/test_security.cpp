@@ -345,10 +345,15 @@ TEST(Security, LaunchTrainsASecureSwarm) {
   for (int attempt = 0; attempt < 5; ++attempt) {
     out = "run" + std::to_string(attempt);
     status = launch_swarm(out);
-    if (!unpaired(dir + "/" + out + "/logs/")) break;
+    // The same Fast DDS 2.9 gap one endpoint pair at a time: in ~1 of 3 clean-clone CI runs of
+    // session 11 the recorder never matched the learner's weights writer, though it matched the
+    // learner's graph-step writer in the same participant pair (locally 0 of 16).
+    const std::string rec = slurp(dir + "/" + out + "/logs/record.log");
+    const bool weights_matched = std::regex_search(rec, std::regex(R"(matched writers:.* weights=[1-9])"));
+    if (!unpaired(dir + "/" + out + "/logs/") && weights_matched) break;
     ++pairing_failures;
-    std::fprintf(stderr, "launch %d: a pair of secure participants never matched (Fast DDS 2.9, docs/deploy.md)\n",
-                 attempt);
+    std::fprintf(stderr, "launch %d: %s never matched (Fast DDS 2.9, docs/deploy.md)\n", attempt,
+                 weights_matched ? "a pair of secure participants" : "the recorder and the learner's weights writer");
   }
   std::fprintf(stderr, "secure launches: %d hit the pairing limit before one ran\n", pairing_failures);
   const std::string logs = dir + "/" + out + "/logs/";
