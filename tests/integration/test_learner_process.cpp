@@ -23,6 +23,7 @@
 
 #include "harness.hpp"
 #include "learner_fixture.hpp"
+#include "config/config.hpp"
 #include "learner/blas.hpp"
 
 using namespace firl;
@@ -106,10 +107,7 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
 // holds what it set. Domain 146; no coordinator: the learner waits for one, and is stopped.
 TEST(LearnerProcess, ReExecutesItselfWithOpenBlasSettingsKeepingPidAndName) {
   const std::string dir = run_dir("learner_reexec");
-  auto in_env = [](const char* n) { return std::getenv(n) != nullptr && *std::getenv(n) != 0; };
-  const bool sets_something = (!in_env("OPENBLAS_CORETYPE") && !learner::wanted_blas_kernels("auto").empty()) ||
-                              !in_env("OPENBLAS_NUM_THREADS") || !in_env("OPENBLAS_THREAD_TIMEOUT");
-  if (!sets_something) GTEST_SKIP() << "this test's environment sets every OPENBLAS_* the learner would: no re-exec";
+  if (learner::blas_environment(firl::config::LearnerConfig{}).empty()) GTEST_SKIP() << "this test's environment sets every OPENBLAS_* the learner would: no re-exec";
   launch::Child learner({bin("firl-learner"), "--config", firl::testing::config("learner9.yaml"), "--out", dir + "/learner"},
                         learner_env(146), dir + "/learner.log");
   const std::string environ = "/proc/" + std::to_string(learner.pid()) + "/environ";
