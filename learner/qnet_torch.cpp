@@ -117,26 +117,35 @@ void SuperGatMxImpl::reset_parameters() {
   bias.zero_();
 }
 
+// Both forms below work in the input space. With h = x W^T (W = lin.weight, [C, in]):
+//   logits h_i . h_j = x_i^T (W^T W) x_j,   att . h = (W^T att) . x,   sum_j a_ij h_j = (sum_j a_ij x_j) W^T.
+// The same values, up to rounding, as building h first; but with in = 3 and C = 256 each node
+// pair costs in^2 multiplications instead of C, and only the layer's output is [.., C] wide.
 torch::Tensor SuperGatMxImpl::forward(const torch::Tensor& x, const torch::Tensor& blocked) {
-  const auto h = lin(x);                                              // [B, N, C]
-  const auto logits = torch::bmm(h, h.transpose(1, 2));               // [B, N(dst), N(src)]
-  const auto terms = torch::matmul(h, torch::stack({att_l, att_r}, 1));  // [B, N, 2]
+  const auto& w = lin->weight;                                        // [C, in]
+  const auto gram = torch::matmul(w.t(), w);                          // [in, in]
+  const auto att = torch::matmul(w.t(), torch::stack({att_l, att_r}, 1));  // [in, 2]
+  const auto logits = torch::matmul(torch::matmul(x, gram), x.transpose(1, 2));  // [B, N(dst), N(src)]
+  const auto terms = torch::matmul(x, att);                           // [B, N, 2]
   const auto src_term = terms.select(2, 0).unsqueeze(1);             // [B, 1, N(src)]
   const auto dst_term = terms.select(2, 1).unsqueeze(2);             // [B, N(dst), 1]
   auto a = torch::leaky_relu((src_term + dst_term) * torch::sigmoid(logits), 0.2);  // [B, N, N]
   a = a.masked_fill(blocked, -std::numeric_limits<float>::infinity());
   const auto alpha = torch::softmax(a, -1);                           // [B, N(dst), N(src)]
-  return torch::baddbmm(bias, alpha, h);                              // [B, N, C]
+  return torch::nn::functional::linear(torch::bmm(alpha, x), w, bias);  // [B, N, C]
 }
 
 torch::Tensor SuperGatMxImpl::forward_edges(const torch::Tensor& x, const torch::Tensor& src,
                                             const torch::Tensor& dst) {
   const int64_t n = x.size(0);
-  const auto h = lin(x);                                              // [n, C]
-  const auto hi = h.index_select(0, dst);                             // [E, C] targets
-  const auto hj = h.index_select(0, src);                             // [E, C] sources
-  const auto logits = (hi * hj).sum(-1);                              // [E]
-  auto a = ((hj * att_l).sum(-1) + (hi * att_r).sum(-1)) * torch::sigmoid(logits);  // [E]
+  const auto& w = lin->weight;                                        // [C, in]
+  const auto gram = torch::matmul(w.t(), w);                          // [in, in]
+  const auto terms = torch::matmul(x, torch::matmul(w.t(), torch::stack({att_l, att_r}, 1)));  // [n, 2]
+  const auto xi = x.index_select(0, dst);                             // [E, in] targets
+  const auto xj = x.index_select(0, src);                             // [E, in] sources
+  const auto logits = (torch::matmul(xi, gram) * xj).sum(-1);         // [E]
+  auto a = (terms.select(1, 0).index_select(0, src) + terms.select(1, 1).index_select(0, dst)) *
+           torch::sigmoid(logits);                                    // [E]
   a = torch::leaky_relu(a, 0.2);
   // Softmax over the incoming edges of each target node.
   const auto amax = torch::full({n}, -std::numeric_limits<float>::infinity())
@@ -144,7 +153,8 @@ torch::Tensor SuperGatMxImpl::forward_edges(const torch::Tensor& x, const torch:
   const auto e = torch::exp(a - amax.index_select(0, dst));           // [E]
   const auto den = torch::zeros({n}).index_add(0, dst, e);            // [n]
   const auto alpha = e / den.index_select(0, dst);                    // [E]
-  return torch::zeros_like(h).index_add(0, dst, hj * alpha.unsqueeze(-1)) + bias;  // [n, C]
+  const auto agg = torch::zeros_like(x).index_add(0, dst, xj * alpha.unsqueeze(-1));  // [n, in]
+  return torch::nn::functional::linear(agg, w, bias);                 // [n, C]
 }
 
 GnnQNetImpl::GnnQNetImpl(const policy::Spec& s) : spec(s) {
