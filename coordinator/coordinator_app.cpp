@@ -66,6 +66,10 @@ struct CoordinatorApp::Impl {
   bool recorder_ready = false;    // a recorder said kRecorderReady (--wait-recorder)
   std::string recorder_text;      // the last recorder status heard, for the timeout's message
   Status learner;
+  // The furthest graph step of this run that the current learner process has announced
+  // (kLearnerNext) or finished ("ack"). The learner sends a step's "next" from its DDS thread and
+  // the "ack" of an earlier step from its main thread, so the latest status can be behind it.
+  std::optional<Status> learner_step;
   uint32_t inproc_version = 0;
   Control current_start;
   bool episode_started = false;
@@ -178,6 +182,7 @@ struct CoordinatorApp::Impl {
         }
         learner = s;
         learner_seen = true;
+        if (s.run == run_id && (s.text == "ack" || s.text == kLearnerNext) && !behind(s, learner_step)) learner_step = s;
       } else if (s.role == Role::kTool) {
         // Ready for this coordinator's run: it has heard this coordinator (not a dead predecessor).
         if (s.text.rfind("recorder ", 0) == 0) {
@@ -194,8 +199,18 @@ struct CoordinatorApp::Impl {
     }
   }
 
+  // Whether learner status `s` tells less than `best` of how far the learner is: an earlier step,
+  // or the "next" of the step `best` has the "ack" of.
+  static bool behind(const Status& s, const std::optional<Status>& best) {
+    if (!best) return false;
+    if (s.episode != best->episode) return s.episode < best->episode;
+    if (s.round != best->round) return s.round < best->round;
+    return s.text == kLearnerNext && best->text == "ack";
+  }
+
   void learner_restarted(const Status& s) {
     learner_instance = s.id;
+    learner_step.reset();  // the new process counts from its own first step
     if (s.text == "ready") {
       replay_from = s.episode;
       log("a new learner process joined (restarted from its checkpoint?): it needs episode " + std::to_string(s.episode));
@@ -432,9 +447,9 @@ struct CoordinatorApp::Impl {
     const auto t0 = Clock::now();
     while (!stopping && !replay_from) {
       poll_status();
-      if (learner_seen && (learner.text == "ack" || (!done && learner.text == kLearnerNext)) && learner.run == run_id &&
-          (learner.episode > episode || (learner.episode == episode && learner.round >= round)))
-        return learner.policy_version;
+      const std::optional<Status>& l = learner_step;
+      if (l && (l->text == "ack" || !done) && (l->episode > episode || (l->episode == episode && l->round >= round)))
+        return l->policy_version;
       if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
         throw std::runtime_error("the learner did not acknowledge graph step (episode " + std::to_string(episode) +
                                  ", round " + std::to_string(round) + ") within " +

@@ -2,8 +2,10 @@
 
 #include <chrono>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <optional>
 
 #include "dds/endpoint.hpp"
@@ -37,12 +39,13 @@ struct LearnerNode::Impl {
     double coverage = 0, reward = 0, inside = 0, loss = 0;
     uint32_t losses = 0;
     double update_s = 0;  // wall time in the updates, summed
+    uint32_t early = 0;   // steps whose "next" went on their arrival (see Pending)
     float epsilon = 0;
     bool closed = false;  // its last round came (and its row was written)
   } ep;
-  uint32_t rejected = 0;
+  std::atomic<uint32_t> rejected{0};
   uint32_t skipped = 0;  // steps from the middle of an episode, before this learner's first one
-  double last_loss = 0.0;
+  std::atomic<double> last_loss{0.0};
   uint32_t last_episode = 0, last_round = 0;
   uint64_t last_run = 0;
   bool any_step = false;
@@ -53,6 +56,34 @@ struct LearnerNode::Impl {
   // This process among the learners of a run (Status.id): the coordinator sees a restarted
   // learner by a new instance, and replays from the episode the new one asks for.
   const uint32_t instance = new_instance_id();
+
+  // Graph steps in arrival order, taken one by one by the main thread. Deterministic training
+  // sends a step's "next" (kLearnerNext) as soon as it arrives, on the DDS thread, while the main
+  // thread may still be training on the steps before it: the coordinator's next round then
+  // overlaps every update still to do, not only the one of the step before. (Sent by the main
+  // thread on taking the step, the "next" waited for the update before it, so an update longer
+  // than a round held the swarm, though the two cores had time to spare.) The version it names is
+  // projected from the last step the main thread took: once the buffer holds a batch, every step
+  // brings updates_per_round updates, so the pushes due among them, and an episode end's, are
+  // known ahead. Until the buffer holds a batch, and after anything unexpected, the main thread
+  // sends the "next" on taking the step, as before.
+  struct Pending {
+    GraphStep step;
+    std::optional<uint32_t> announced;  // the version its "next" named, if sent on arrival
+  };
+  struct Ahead {  // the last step announced or taken, and the counters after it
+    bool valid = false;  // the steps that follow it may be announced on arrival
+    uint64_t run = 0;
+    uint32_t episode = 0, round = 0;
+    bool last = false;
+    uint32_t version = 0;
+    uint64_t updates = 0;
+  };
+  static constexpr size_t kMaxPending = 100000;  // as dds::Reader's queue: the oldest goes first
+  std::mutex inbox_mu;
+  std::deque<Pending> inbox;  // guarded by inbox_mu
+  Ahead ahead;                // guarded by inbox_mu
+  uint64_t inbox_lost = 0;    // guarded by inbox_mu
 
   explicit Impl(LearnerOptions o) : opt(std::move(o)), cfg(opt.config) {}
 
@@ -77,11 +108,71 @@ struct LearnerNode::Impl {
     s.run = last_run;
     s.policy_version = version.value_or(trainer->version());
     s.updates = trainer->updates();
-    s.loss = static_cast<float>(last_loss);
-    s.rejected = rejected;
+    s.loss = static_cast<float>(last_loss.load());
+    s.rejected = rejected.load();
     s.text = text;
     status_out->write(s);
     last_heartbeat = Clock::now();
+  }
+
+  // DDS thread: queue the step, and announce it (and any queued after it) when the projection allows.
+  void on_step(GraphStep&& s) {
+    std::lock_guard<std::mutex> lk(inbox_mu);
+    if (inbox.size() >= kMaxPending) {
+      inbox.pop_front();
+      ++inbox_lost;
+    }
+    inbox.push_back(Pending{std::move(s), std::nullopt});
+    announce_ahead();
+  }
+
+  // With inbox_mu held: sends the "next" of each queued step not yet announced that follows the
+  // projection, in order, and moves the projection on. Stops at the first that does not follow.
+  void announce_ahead() {
+    if (!cfg.learner.deterministic) return;
+    const auto& l = cfg.learner;
+    for (Pending& p : inbox) {
+      if (p.announced) continue;
+      const GraphStep& s = p.step;
+      if (!ahead.valid) return;
+      const bool follows = s.run == ahead.run && (ahead.last ? s.episode == ahead.episode + 1 && s.round == 0
+                                                             : s.episode == ahead.episode && s.round == ahead.round + 1);
+      if (!follows) {  // a gap, a new coordinator run, a replay: the main thread takes it from here
+        ahead.valid = false;
+        return;
+      }
+      uint32_t v = ahead.version;
+      for (uint32_t k = 1; k <= l.updates_per_round; ++k)
+        if ((ahead.updates + k) % l.weights_every == 0) ++v;
+      if (s.last) ++v;
+      ahead = Ahead{true, s.run, s.episode, s.round, s.last, v, ahead.updates + l.updates_per_round};
+      p.announced = v;
+      Status st;
+      st.role = Role::kLearner;
+      st.id = instance;
+      st.run = s.run;
+      st.episode = s.episode;
+      st.round = s.round;
+      st.policy_version = v;
+      st.updates = ahead.updates;
+      st.loss = static_cast<float>(last_loss.load());
+      st.rejected = rejected.load();
+      st.text = kLearnerNext;
+      status_out->write(st);
+    }
+  }
+
+  // Main thread: the oldest queued step, if any.
+  std::optional<Pending> next_pending() {
+    std::lock_guard<std::mutex> lk(inbox_mu);
+    if (inbox_lost > 0) {
+      log("graph steps lost: " + std::to_string(inbox_lost) + " (the queue holds " + std::to_string(kMaxPending) + ")");
+      inbox_lost = 0;
+    }
+    if (inbox.empty()) return std::nullopt;
+    Pending p = std::move(inbox.front());
+    inbox.pop_front();
+    return p;
   }
 
   void setup() {
@@ -102,7 +193,8 @@ struct LearnerNode::Impl {
     }
     participant = std::make_unique<dds::Participant>(cfg.dds, "firl-learner", "learner");
     log("joined domain " + std::to_string(participant->domain()) + " (" + participant->describe() + ")");
-    steps_in = std::make_unique<dds::Reader<GraphStep>>(*participant, &signal);
+    steps_in = std::make_unique<dds::Reader<GraphStep>>(*participant, &signal,
+                                                        [this](GraphStep&& s) { on_step(std::move(s)); });
     control_in = std::make_unique<dds::Reader<Control>>(*participant, &signal);
     weights_out = std::make_unique<dds::Writer<WeightsMsg>>(*participant);
     status_out = std::make_unique<dds::Writer<Status>>(*participant);
@@ -142,7 +234,8 @@ struct LearnerNode::Impl {
     policy::save_safetensors(opt.out_dir + "/policy.safetensors", trainer->weights(trainer->version()));
   }
 
-  void handle(const GraphStep& s) {
+  // `announced`: the version the step's "next" named on its arrival (see Pending), if it was sent then.
+  void handle(const GraphStep& s, std::optional<uint32_t> announced = std::nullopt) {
     // A learner joins at an episode start. Steps from the middle of an episode (this learner was
     // started, or restarted, while a coordinator ran) are dropped: the coordinator sees this
     // learner's "ready" status, naming the episode it needs, and plays that episode from round 0.
@@ -155,8 +248,8 @@ struct LearnerNode::Impl {
     try {
       trainer->observe(s);
     } catch (const std::exception& e) {
-      ++rejected;
-      if (rejected <= 5) log(std::string("rejected graph step: ") + e.what());
+      if (++rejected <= 5) log(std::string("rejected graph step: ") + e.what());
+      if (announced) stop_announcing("a step announced on arrival was rejected");
       return;
     }
     // A new episode, or the same number played by another coordinator run (the coordinator was
@@ -177,12 +270,21 @@ struct LearnerNode::Impl {
     last_episode = s.episode;
     last_round = s.round;
     ++ep.steps;
+    if (announced) ++ep.early;
     ep.coverage += s.coverage;
     ep.reward += s.mean_reward;
     ep.inside += s.inside;
     ep.epsilon = s.epsilon;
-    const uint32_t next_version = version_after(s);
-    if (cfg.learner.deterministic) status(kLearnerNext, next_version);
+    const uint32_t next_version = announced ? *announced : version_after(s);
+    if (cfg.learner.deterministic && !announced) {
+      status(kLearnerNext, next_version);
+      // From this step on, the steps that follow can be announced on arrival (see Pending).
+      std::lock_guard<std::mutex> lk(inbox_mu);
+      const bool ready = trainer->ready();
+      ahead = Ahead{ready, s.run, s.episode, s.round, s.last, next_version,
+                    trainer->updates() + (ready ? cfg.learner.updates_per_round : 0)};
+      announce_ahead();
+    }
     // Train: one update per round (config) once the buffer holds a batch.
     for (uint32_t k = 0; k < cfg.learner.updates_per_round && trainer->ready(); ++k) {
       const auto u0 = Clock::now();
@@ -198,18 +300,31 @@ struct LearnerNode::Impl {
       publish_weights();
       write_episode_row();
       if ((s.episode + 1) % cfg.learner.checkpoint_every == 0) save_outputs();
-      char line[240];
+      char line[300];
       std::snprintf(line, sizeof line,
-                    "episode %u: coverage %.3f reward %.3f loss %.4f updates %llu (%.2f ms each) version %u", s.episode,
+                    "episode %u: coverage %.3f reward %.3f loss %.4f updates %llu (%.2f ms each) version %u%s", s.episode,
                     ep.coverage / ep.steps, ep.reward / ep.steps, ep.losses ? ep.loss / ep.losses : 0.0,
                     static_cast<unsigned long long>(trainer->updates()), ep.losses ? 1e3 * ep.update_s / ep.losses : 0.0,
-                    trainer->version());
+                    trainer->version(),
+                    cfg.learner.deterministic ? (", next sent on arrival for " + std::to_string(ep.early) + " of " +
+                                                 std::to_string(ep.steps) + " steps").c_str()
+                                              : "");
       log(line);
     }
-    if (trainer->version() != next_version)  // a bug: the coordinator asked the agents for another version
+    if (trainer->version() != next_version) {  // a bug: the coordinator asked the agents for another version
       log("error: step " + std::to_string(s.episode) + "/" + std::to_string(s.round) + " left weights version " +
-          std::to_string(trainer->version()) + ", announced " + std::to_string(next_version));
+          std::to_string(trainer->version()) + ", announced " + std::to_string(next_version) +
+          (announced ? " on its arrival" : ""));
+      if (announced) stop_announcing("the projection was wrong");
+    }
     status("ack");
+  }
+
+  // Back to announcing each step on taking it, until the main thread has taken the next one.
+  void stop_announcing(const std::string& why) {
+    log("announcing graph steps on arrival stopped: " + why);
+    std::lock_guard<std::mutex> lk(inbox_mu);
+    ahead.valid = false;
   }
 
   // At most how many weights versions a learner publishes between two checkpoints.
@@ -231,7 +346,6 @@ struct LearnerNode::Impl {
 
   int run() {
     setup();
-    std::vector<GraphStep> steps;
     std::vector<Control> cs;
     while (!stopping && !shutdown) {
       signal.wait_for(std::chrono::milliseconds(500));
@@ -243,15 +357,11 @@ struct LearnerNode::Impl {
         // an earlier coordinator must not end a learner that has just started.
         if (c.kind == ControlKind::kShutdown && (run_started || any_step)) shutdown = true;
       }
-      steps.clear();
-      steps_in->take(steps);
-      for (const auto& s : steps) handle(s);
+      while (auto p = next_pending()) handle(p->step, p->announced);
       if (std::chrono::duration<double>(Clock::now() - last_heartbeat).count() > 1.0) status(any_step ? "ack" : "ready");
     }
     // Anything still queued, then the final outputs.
-    steps.clear();
-    steps_in->take(steps);
-    for (const auto& s : steps) handle(s);
+    while (auto p = next_pending()) handle(p->step, p->announced);
     // The checkpoint stays at the last episode end when this one is unfinished: `--resume` replays
     // an unfinished episode from round 0, so a checkpoint holding its first rounds' transitions and
     // updates would make the resumed training differ from an uninterrupted one.

@@ -83,6 +83,11 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
     const std::string log = slurp(t->dir + "/learner.log");
     EXPECT_EQ(log.find("announced"), std::string::npos) << log;
     EXPECT_NE(log.find("episode 1:"), std::string::npos) << log;
+    // Once the buffer held a batch (9 steps into episode 0), every step's "next" went as the step
+    // arrived, ahead of any updates still queued before it (learner_node.cpp, Pending).
+    EXPECT_NE(log.find(", next sent on arrival for 21 of 30 steps"), std::string::npos) << log;
+    EXPECT_NE(log.find(", next sent on arrival for 30 of 30 steps"), std::string::npos) << log;
+    EXPECT_EQ(log.find("announcing graph steps on arrival stopped"), std::string::npos) << log;
     EXPECT_NE(log.find(kernels.empty() ? std::string("OpenBLAS's own kernels") : "OPENBLAS_CORETYPE=" + kernels),
               std::string::npos)
         << log;
