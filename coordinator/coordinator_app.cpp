@@ -448,7 +448,8 @@ struct CoordinatorApp::Impl {
     while (!stopping && !replay_from) {
       poll_status();
       const std::optional<Status>& l = learner_step;
-      if (l && (l->text == "ack" || !done) && (l->episode > episode || (l->episode == episode && l->round >= round)))
+      if (l && l->run == run_id && (l->text == "ack" || !done) &&
+          (l->episode > episode || (l->episode == episode && l->round >= round)))
         return l->policy_version;
       if (seconds_since(t0) > cfg.coordinator.learner_timeout_s)
         throw std::runtime_error("the learner did not acknowledge graph step (episode " + std::to_string(episode) +
@@ -614,6 +615,7 @@ struct CoordinatorApp::Impl {
         if (from < ep)
           log("episodes " + std::to_string(from) + " to " + std::to_string(ep - 1) + " are played again as well");
         run_id = new_run_id();
+        learner_step.reset();  // steps of the run before say nothing of the new one's
         char line[160];
         std::snprintf(line, sizeof line, "episode %u stopped at round %u: playing again from episode %u (run %016llx)", ep,
                       r, from, static_cast<unsigned long long>(run_id));

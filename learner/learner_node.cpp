@@ -11,6 +11,7 @@
 #include "dds/endpoint.hpp"
 #include "learner/blas.hpp"
 #include "learner/dqn.hpp"
+#include "learner/replay_buffer.hpp"
 #include "policy/policy_weights.hpp"
 
 namespace firl::learner {
@@ -69,6 +70,7 @@ struct LearnerNode::Impl {
   // sends the "next" on taking the step, as before.
   struct Pending {
     GraphStep step;
+    bool well_formed = true;            // passed check_graph_step on arrival: may be announced
     std::optional<uint32_t> announced;  // the version its "next" named, if sent on arrival
   };
   struct Ahead {  // the last step announced or taken, and the counters after it
@@ -80,10 +82,19 @@ struct LearnerNode::Impl {
     uint64_t updates = 0;
   };
   static constexpr size_t kMaxPending = 100000;  // as dds::Reader's queue: the oldest goes first
+  // At most this many steps are announced and not yet taken: the coordinator runs at most this
+  // many rounds ahead of the training, so a learner that stops leaves few steps behind it (they
+  // are trained on before it exits) and one restarted finds the coordinator where it left it.
+  static constexpr size_t kMaxAhead = 4;
   std::mutex inbox_mu;
   std::deque<Pending> inbox;  // guarded by inbox_mu
   Ahead ahead;                // guarded by inbox_mu
   uint64_t inbox_lost = 0;    // guarded by inbox_mu
+  bool closing = false;       // guarded by inbox_mu: the last steps are being taken; announce no more
+  uint32_t step_actions = 0;  // the trainer's action count, for check_graph_step on the DDS thread
+
+  // The reader first: its DDS thread calls on_step, which uses the members declared after it.
+  ~Impl() { steps_in.reset(); }
 
   explicit Impl(LearnerOptions o) : opt(std::move(o)), cfg(opt.config) {}
 
@@ -117,24 +128,40 @@ struct LearnerNode::Impl {
 
   // DDS thread: queue the step, and announce it (and any queued after it) when the projection allows.
   void on_step(GraphStep&& s) {
+    // A step the trainer will reject is not announced: the main thread takes it (and rejects it).
+    bool well_formed = true;
+    try {
+      check_graph_step(s, step_actions);
+    } catch (const std::exception&) {
+      well_formed = false;
+    }
     std::lock_guard<std::mutex> lk(inbox_mu);
     if (inbox.size() >= kMaxPending) {
       inbox.pop_front();
       ++inbox_lost;
+      ahead.valid = false;  // the trainer will not see that step: the projection is off
     }
-    inbox.push_back(Pending{std::move(s), std::nullopt});
+    inbox.push_back(Pending{std::move(s), well_formed, std::nullopt});
     announce_ahead();
   }
 
   // With inbox_mu held: sends the "next" of each queued step not yet announced that follows the
   // projection, in order, and moves the projection on. Stops at the first that does not follow.
   void announce_ahead() {
-    if (!cfg.learner.deterministic) return;
+    if (!cfg.learner.deterministic || closing) return;
     const auto& l = cfg.learner;
+    size_t ahead_of_training = 0;
     for (Pending& p : inbox) {
-      if (p.announced) continue;
+      if (p.announced) {
+        ++ahead_of_training;
+        continue;
+      }
       const GraphStep& s = p.step;
-      if (!ahead.valid) return;
+      if (!ahead.valid || ahead_of_training >= kMaxAhead) return;
+      if (!p.well_formed) {  // to be rejected: the main thread takes it from here
+        ahead.valid = false;
+        return;
+      }
       const bool follows = s.run == ahead.run && (ahead.last ? s.episode == ahead.episode + 1 && s.round == 0
                                                              : s.episode == ahead.episode && s.round == ahead.round + 1);
       if (!follows) {  // a gap, a new coordinator run, a replay: the main thread takes it from here
@@ -147,6 +174,7 @@ struct LearnerNode::Impl {
       if (s.last) ++v;
       ahead = Ahead{true, s.run, s.episode, s.round, s.last, v, ahead.updates + l.updates_per_round};
       p.announced = v;
+      ++ahead_of_training;
       Status st;
       st.role = Role::kLearner;
       st.id = instance;
@@ -172,6 +200,7 @@ struct LearnerNode::Impl {
     if (inbox.empty()) return std::nullopt;
     Pending p = std::move(inbox.front());
     inbox.pop_front();
+    announce_ahead();  // one more may go now (kMaxAhead)
     return p;
   }
 
@@ -193,6 +222,7 @@ struct LearnerNode::Impl {
     }
     participant = std::make_unique<dds::Participant>(cfg.dds, "firl-learner", "learner");
     log("joined domain " + std::to_string(participant->domain()) + " (" + participant->describe() + ")");
+    step_actions = trainer->spec().actions;
     steps_in = std::make_unique<dds::Reader<GraphStep>>(*participant, &signal,
                                                         [this](GraphStep&& s) { on_step(std::move(s)); });
     control_in = std::make_unique<dds::Reader<Control>>(*participant, &signal);
@@ -360,7 +390,12 @@ struct LearnerNode::Impl {
       while (auto p = next_pending()) handle(p->step, p->announced);
       if (std::chrono::duration<double>(Clock::now() - last_heartbeat).count() > 1.0) status(any_step ? "ack" : "ready");
     }
-    // Anything still queued, then the final outputs.
+    // Anything still queued, then the final outputs. A step arriving from here on is not
+    // announced: it would not be trained on.
+    {
+      std::lock_guard<std::mutex> lk(inbox_mu);
+      closing = true;
+    }
     while (auto p = next_pending()) handle(p->step, p->announced);
     // The checkpoint stays at the last episode end when this one is unfinished: `--resume` replays
     // an unfinished episode from round 0, so a checkpoint holding its first rounds' transitions and

@@ -173,11 +173,13 @@ inline constexpr const char* kRecorderReady = "recorder ready";
 // a loaded machine slows the run down rather than changing it. Seconds.
 inline constexpr double kDeterministicWaitS = 30.0;
 
-// Deterministic training, learner side: on taking a graph step, before training on it, the
-// learner sends a Status with this text, the step's (run, episode, round), and as policy_version
-// the version its updates on that step and the episode end will leave. The coordinator starts the
-// next round on it (asking the agents for that version), so the update overlaps the next round
-// and the trajectory is the same as waiting for the "ack" sent after the update.
+// Deterministic training, learner side: for each graph step, before training on it (as the step
+// arrives, once its replay buffer holds a batch), the learner sends a Status with this text, the
+// step's (run, episode, round), and as policy_version the version its updates on that step and the
+// episode end will leave. The coordinator starts the next round on it (asking the agents for that
+// version), so the updates overlap the next rounds and the trajectory is the same as waiting for
+// the "ack" sent after the update. An "ack" can arrive after a later step's "next": the
+// coordinator goes by the furthest step it heard of.
 inline constexpr const char* kLearnerNext = "next";
 
 }  // namespace firl

@@ -19,10 +19,12 @@
 //       processes on this host). Exits 0 once N agents reported VERSION, 1 on timeout.
 //   dds_inject wait-round R [TIMEOUT_S [AGENTS]]  (AGENTS: say when that many decision writers matched)
 //       Exits 0 as soon as it hears a decision of round >= R (prints "round R seen"), 1 on timeout.
-//   dds_inject wait-learner E R [TIMEOUT_S]
+//   dds_inject wait-learner E R [TIMEOUT_S [PID SIGNAL]]
 //       Exits 0 as soon as the learner's Status says it trained on (episode E, round >= R) or any
 //       later episode (prints "learner at episode E round R"), 1 on timeout; prints "heard the
 //       learner" at its first Status of the learner (tests start the coordinator after it).
+//       With PID and SIGNAL, sends SIGNAL to PID at that moment (before this process's own DDS
+//       teardown, which takes longer than many rounds of a short training).
 //   dds_inject watch SECONDS
 //       Prints every agent Status it hears, "status id=I version=V rejected=R", for SECONDS.
 //   dds_inject intrude VERSION SECONDS [EXPORT_PARTITION]
@@ -36,6 +38,8 @@
 //
 // The participant uses the dds section of the config in FIRL_INJECT_CONFIG when set (DDS-Security
 // among it, as the identity in FIRL_IDENTITY), else the local profile without security.
+#include <signal.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -284,7 +288,7 @@ int wait_round(uint32_t round, uint32_t agents, double timeout_s) {
   return 1;
 }
 
-int wait_learner(uint32_t episode, uint32_t round, double timeout_s) {
+int wait_learner(uint32_t episode, uint32_t round, double timeout_s, pid_t pid = 0, int sig = 0) {
   firl::dds::Participant p(dds_config(), "dds_inject");
   firl::dds::Signal signal;
   firl::dds::Reader<Status> status_in(p, &signal);
@@ -303,6 +307,7 @@ int wait_learner(uint32_t episode, uint32_t round, double timeout_s) {
       }
       if (s.role == Role::kLearner && s.text == "ack" &&
           (s.episode > episode || (s.episode == episode && s.round >= round))) {
+        if (pid > 0 && ::kill(pid, sig) != 0) say("cannot signal pid " + std::to_string(pid));
         say("learner at episode " + std::to_string(s.episode) + " round " + std::to_string(s.round) + " updates " +
             std::to_string(s.updates));
         return 0;
@@ -395,9 +400,10 @@ int main(int argc, char** argv) {
     if (mode == "wait-round" && argc >= 3 && argc <= 5)
       return wait_round(static_cast<uint32_t>(std::atoi(argv[2])), argc == 5 ? static_cast<uint32_t>(std::atoi(argv[4])) : 0,
                         argc >= 4 ? std::atof(argv[3]) : 60.0);
-    if (mode == "wait-learner" && (argc == 4 || argc == 5))
+    if (mode == "wait-learner" && (argc == 4 || argc == 5 || argc == 7))
       return wait_learner(static_cast<uint32_t>(std::atoi(argv[2])), static_cast<uint32_t>(std::atoi(argv[3])),
-                          argc == 5 ? std::atof(argv[4]) : 60.0);
+                          argc >= 5 ? std::atof(argv[4]) : 60.0, argc == 7 ? static_cast<pid_t>(std::atol(argv[5])) : 0,
+                          argc == 7 ? std::atoi(argv[6]) : 0);
     if (mode == "watch" && argc == 3) return watch(std::atof(argv[2]));
     if (mode == "intrude" && (argc == 4 || argc == 5))
       return intrude(static_cast<uint32_t>(std::atoi(argv[2])), std::atof(argv[3]),
@@ -408,6 +414,6 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr,
                "usage: dds_inject attack N [TIMEOUT_S] | weights VERSION N [TIMEOUT_S] | wait-round R [TIMEOUT_S [AGENTS]] | "
-               "wait-learner E R [TIMEOUT_S] | watch SECONDS | intrude VERSION SECONDS [EXPORT_PARTITION]\n");
+               "wait-learner E R [TIMEOUT_S [PID SIGNAL]] | watch SECONDS | intrude VERSION SECONDS [EXPORT_PARTITION]\n");
   return 2;
 }

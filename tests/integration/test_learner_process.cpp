@@ -158,7 +158,11 @@ TEST_P(LearnerResume, ResumedTrainingEqualsUninterrupted) {
   uint64_t ckpt_updates = 0;  // the updates counter of the checkpoint of episode 0
   {
     launch::Child learner({bin("firl-learner"), "--config", cfg, "--out", run + "/learner"}, env, run + "/learner_1.log");
-    launch::Child watch({tests_bin("dds_inject"), "wait-learner", "1", "40", "60"}, env, run + "/watch.log");
+    // The watch signals the learner itself as it hears the ack of round 40: the learner dies in
+    // the middle of episode 1 however fast the rounds go.
+    launch::Child watch({tests_bin("dds_inject"), "wait-learner", "1", "40", "60", std::to_string(learner.pid()),
+                         std::to_string(how.signal)},
+                        env, run + "/watch.log");
     ASSERT_TRUE(eventually([&] { return slurp(run + "/watch.log").find("heard the learner") != std::string::npos; },
                            std::chrono::seconds(30)))
         << slurp(run + "/watch.log");
@@ -167,7 +171,7 @@ TEST_P(LearnerResume, ResumedTrainingEqualsUninterrupted) {
                               env, run + "/coordinator_1.log");
     ASSERT_TRUE(watch.wait(70s));
     ASSERT_EQ(watch.status(), 0) << slurp(run + "/watch.log") << slurp(run + "/coordinator_1.log");
-    learner.signal(how.signal);
+    EXPECT_EQ(slurp(run + "/watch.log").find("cannot signal"), std::string::npos) << slurp(run + "/watch.log");
     ASSERT_TRUE(learner.wait(10s));
     if (how.signal == SIGKILL) {
       EXPECT_EQ(learner.status(), 128 + SIGKILL);
