@@ -82,10 +82,12 @@ struct LearnerNode::Impl {
     uint64_t updates = 0;
   };
   static constexpr size_t kMaxPending = 100000;  // as dds::Reader's queue: the oldest goes first
-  // At most this many steps are announced and not yet taken: the coordinator runs at most this
-  // many rounds ahead of the training, so a learner that stops leaves few steps behind it (they
-  // are trained on before it exits) and one restarted finds the coordinator where it left it.
-  static constexpr size_t kMaxAhead = 4;
+  // At most this many steps are announced and not yet taken, so the coordinator runs at most this
+  // many rounds ahead of the training (a push due holds it sooner: weights_every is 50 by
+  // default). A learner that stops trains on the steps it announced before it exits. Within that
+  // bound the agents run ahead and the learner catches up while they wait for a push: in turns,
+  // the two compete less for the 2 cores than side by side (a bound of 4 lost the gain).
+  static constexpr size_t kMaxAhead = 64;
   std::mutex inbox_mu;
   std::deque<Pending> inbox;  // guarded by inbox_mu
   Ahead ahead;                // guarded by inbox_mu

@@ -192,7 +192,9 @@ TEST_P(CoordinatorRestartTraining, ResumeReplaysTheUnfinishedEpisode) {
   const Env env = learner_env(std::stoi(tc.domain));
   // The config, with this case's mode and episode length.
   std::string text = slurp(config("learner4_restart.yaml"));
-  if (!tc.deterministic) text.replace(text.find("deterministic: true"), 19, "deterministic: false");
+  // The key, not the file's comment that names it (until session 12 the comment was what changed,
+  // and the free-running case trained deterministically).
+  if (!tc.deterministic) text.replace(text.find("\n  deterministic: true"), 22, "\n  deterministic: false");
   text.replace(text.find("rounds: 40"), 10, "rounds: " + std::to_string(tc.rounds));
   const std::string cfg = dir + "/config.yaml";
   std::ofstream(cfg) << text;
