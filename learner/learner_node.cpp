@@ -63,7 +63,7 @@ struct LearnerNode::Impl {
   // thread may still be training on the steps before it: the coordinator's next round then
   // overlaps every update still to do, not only the one of the step before. (Sent by the main
   // thread on taking the step, the "next" waited for the update before it, so an update longer
-  // than a round held the swarm, though the two cores had time to spare.) The version it names is
+  // than a round held the swarm; see kMaxAhead for why the slack helps.) The version it names is
   // projected from the last step the main thread took: once the buffer holds a batch, every step
   // brings updates_per_round updates, so the pushes due among them, and an episode end's, are
   // known ahead. Until the buffer holds a batch, and after anything unexpected, the main thread
