@@ -112,20 +112,38 @@ struct LearnerNode::Impl {
     weights_out->write(policy::to_message(trainer->weights(trainer->version())));
   }
 
-  void status(const std::string& text, std::optional<uint32_t> version = std::nullopt) {
+  // A Status of this learner at step (run, episode, round); safe on either thread.
+  Status make_status(const std::string& text, uint64_t run, uint32_t episode, uint32_t round, uint32_t version,
+                     uint64_t updates) const {
     Status s;
     s.role = Role::kLearner;
     s.id = instance;
-    s.episode = last_episode;
-    s.round = last_round;
-    s.run = last_run;
-    s.policy_version = version.value_or(trainer->version());
-    s.updates = trainer->updates();
+    s.episode = episode;
+    s.round = round;
+    s.run = run;
+    s.policy_version = version;
+    s.updates = updates;
     s.loss = static_cast<float>(last_loss.load());
     s.rejected = rejected.load();
     s.text = text;
-    status_out->write(s);
+    return s;
+  }
+
+  // Main thread: a Status at the last step taken.
+  void status(const std::string& text, std::optional<uint32_t> version = std::nullopt) {
+    status_out->write(make_status(text, last_run, last_episode, last_round, version.value_or(trainer->version()),
+                                  trainer->updates()));
     last_heartbeat = Clock::now();
+  }
+
+  // The weights version after a step, from the version and the updates before it: one more for
+  // every push due among the step's updates (every weights_every, when the buffer holds a batch)
+  // and one for an episode end.
+  uint32_t version_after(uint32_t version, uint64_t updates, bool ready, bool last) const {
+    if (ready)
+      for (uint32_t k = 1; k <= cfg.learner.updates_per_round; ++k)
+        if ((updates + k) % cfg.learner.weights_every == 0) ++version;
+    return last ? version + 1 : version;
   }
 
   // DDS thread: queue the step, and announce it (and any queued after it) when the projection allows.
@@ -170,25 +188,11 @@ struct LearnerNode::Impl {
         ahead.valid = false;
         return;
       }
-      uint32_t v = ahead.version;
-      for (uint32_t k = 1; k <= l.updates_per_round; ++k)
-        if ((ahead.updates + k) % l.weights_every == 0) ++v;
-      if (s.last) ++v;
+      const uint32_t v = version_after(ahead.version, ahead.updates, /*ready=*/true, s.last);
       ahead = Ahead{true, s.run, s.episode, s.round, s.last, v, ahead.updates + l.updates_per_round};
       p.announced = v;
       ++ahead_of_training;
-      Status st;
-      st.role = Role::kLearner;
-      st.id = instance;
-      st.run = s.run;
-      st.episode = s.episode;
-      st.round = s.round;
-      st.policy_version = v;
-      st.updates = ahead.updates;
-      st.loss = static_cast<float>(last_loss.load());
-      st.rejected = rejected.load();
-      st.text = kLearnerNext;
-      status_out->write(st);
+      status_out->write(make_status(kLearnerNext, s.run, s.episode, s.round, v, ahead.updates));
     }
   }
 
@@ -307,7 +311,8 @@ struct LearnerNode::Impl {
     ep.reward += s.mean_reward;
     ep.inside += s.inside;
     ep.epsilon = s.epsilon;
-    const uint32_t next_version = announced ? *announced : version_after(s);
+    const uint32_t next_version =
+        announced ? *announced : version_after(trainer->version(), trainer->updates(), trainer->ready(), s.last);
     if (cfg.learner.deterministic && !announced) {
       status(kLearnerNext, next_version);
       // From this step on, the steps that follow can be announced on arrival (see Pending).
@@ -364,16 +369,6 @@ struct LearnerNode::Impl {
     const auto& l = cfg.learner;
     const uint64_t updates = uint64_t(cfg.episode.rounds) * l.updates_per_round;
     return static_cast<uint32_t>(l.checkpoint_every * (updates / l.weights_every + 1));
-  }
-
-  // The weights version after training on step s: one more for every push due among this step's
-  // updates (every weights_every updates) and one for the episode end. Sent ahead of the updates.
-  uint32_t version_after(const GraphStep& s) const {
-    uint32_t v = trainer->version();
-    if (trainer->ready())
-      for (uint32_t k = 1; k <= cfg.learner.updates_per_round; ++k)
-        if ((trainer->updates() + k) % cfg.learner.weights_every == 0) ++v;
-    return s.last ? v + 1 : v;
   }
 
   int run() {
