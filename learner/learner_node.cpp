@@ -196,14 +196,29 @@ struct LearnerNode::Impl {
     }
   }
 
-  // Main thread: the oldest queued step, if any.
+  // With inbox_mu held, on the main thread: whether the coordinator's rounds wait for this
+  // learner. They do for a step not announced on arrival (its "next" goes when it is taken), for
+  // the weights version the last announced step leaves when that is not yet published (a push,
+  // or an episode end, among the steps queued), and at the bound of kMaxAhead. Otherwise the
+  // swarm is still running ahead on the versions it has, and the learner leaves it the cores:
+  // it trains on the queued steps in the hold that follows, with both BLAS threads to itself.
+  bool rounds_wait() const {
+    const Pending& front = inbox.front();
+    if (!front.announced || closing || !ahead.valid) return true;
+    if (ahead.version != trainer->version()) return true;
+    size_t announced = 0;
+    for (const Pending& p : inbox) announced += p.announced ? 1 : 0;
+    return announced >= kMaxAhead;
+  }
+
+  // Main thread: the oldest queued step, if it is time to take it (rounds_wait).
   std::optional<Pending> next_pending() {
     std::lock_guard<std::mutex> lk(inbox_mu);
     if (inbox_lost > 0) {
       log("graph steps lost: " + std::to_string(inbox_lost) + " (the queue holds " + std::to_string(kMaxPending) + ")");
       inbox_lost = 0;
     }
-    if (inbox.empty()) return std::nullopt;
+    if (inbox.empty() || !rounds_wait()) return std::nullopt;
     Pending p = std::move(inbox.front());
     inbox.pop_front();
     announce_ahead();  // one more may go now (kMaxAhead)
