@@ -1,18 +1,23 @@
 // Decision latency of one agent: Q-values of a node with 8 neighbours at hidden 256, 54 actions,
 // Eigen (what the agent runs) vs libtorch (the learner's network) on the same input and weights.
+// Also what an agent does with each weights push before it installs one: the message's checksum
+// (CRC-32 over 325 KB, eight bytes a step against one) and its checks (from_message).
 // Medians over 5 repetitions:  bench_policy --benchmark_filter=. (see bench/README in learner/)
 #include <benchmark/benchmark.h>
 
 #include <random>
 
 #include "learner/qnet_torch.hpp"
+#include "policy/policy_weights.hpp"
 #include "policy/qnet_eigen.hpp"
+#include "protocol/crc32.hpp"
 
 namespace {
 
 struct Fixture {
   firl::policy::Spec spec;  // gnn/firl in=3 hidden=256,256 actions=54
   firl::learner::GnnQNet net{nullptr};
+  firl::policy::Weights weights;
   std::unique_ptr<firl::policy::EigenQNet> eigen;
   std::vector<float> self, neighbours;  // [3], [8 * 3]
   std::vector<std::vector<float>> nb_vec;
@@ -20,7 +25,8 @@ struct Fixture {
   Fixture() {
     torch::manual_seed(1);
     net = firl::learner::GnnQNet(spec);
-    eigen = std::make_unique<firl::policy::EigenQNet>(firl::learner::export_weights(*net, spec, 1));
+    weights = firl::learner::export_weights(*net, spec, 1);
+    eigen = std::make_unique<firl::policy::EigenQNet>(weights);
     std::mt19937_64 rng(2);
     std::uniform_real_distribution<float> u(-1, 1);
     self = {u(rng), u(rng), u(rng)};
@@ -73,8 +79,51 @@ void BM_TorchDecision(benchmark::State& state) {
   }
 }
 
+// The weights message of the fixture's policy (81 206 floats).
+const firl::WeightsMsg& weights_message() {
+  static const firl::WeightsMsg m = firl::policy::to_message(fixture().weights);
+  return m;
+}
+
+size_t weights_bytes() {
+  size_t n = 0;
+  for (const auto& t : weights_message().tensors) n += t.data.size() * sizeof(float);
+  return n;
+}
+
+template <uint32_t (*Crc)(const void*, size_t, uint32_t)>
+void BM_WeightsCrc(benchmark::State& state) {
+  const auto& m = weights_message();
+  for (auto _ : state) {
+    uint32_t c = 0;
+    for (const auto& t : m.tensors) c = Crc(t.data.data(), t.data.size() * sizeof(float), c);
+    benchmark::DoNotOptimize(c);
+  }
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * weights_bytes()));
+}
+
+void BM_WeightsFromMessage(benchmark::State& state) {
+  const auto& m = weights_message();
+  for (auto _ : state) {
+    auto w = firl::policy::from_message(m);
+    benchmark::DoNotOptimize(w.tensors.data());
+  }
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * weights_bytes()));
+}
+
 }  // namespace
 
+BENCHMARK_TEMPLATE(BM_WeightsCrc, firl::crc32_bytewise)
+    ->Name("BM_WeightsCrc/bytewise")
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_TEMPLATE(BM_WeightsCrc, firl::crc32)
+    ->Name("BM_WeightsCrc/sliced")
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_WeightsFromMessage)->Repetitions(5)->ReportAggregatesOnly(true)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_EigenDecision)->Repetitions(5)->ReportAggregatesOnly(true)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_EigenDecisionVectors)->Repetitions(5)->ReportAggregatesOnly(true)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_TorchDecision)->Repetitions(5)->ReportAggregatesOnly(true)->Unit(benchmark::kMicrosecond);

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <vector>
 
 #include "recorder/mcap_reader.hpp"
 #include "recorder/mcap_writer.hpp"
@@ -98,6 +99,23 @@ TEST(McapCrc, KnownValues) {
   EXPECT_EQ(crc32("", 0), 0u);
   // Continuing over pieces equals one pass.
   EXPECT_EQ(crc32("6789", 4, crc32("12345", 5)), 0xCBF43926u);
+  // Longer than one 8-byte step, from Python's zlib.crc32.
+  EXPECT_EQ(crc32("The quick brown fox jumps over the lazy dog", 43), 0x414FA339u);
+}
+
+// Eight bytes a step must give what one byte a step gives, for every length, alignment and
+// starting value (the tail, the unaligned loads and the chaining all differ).
+TEST(McapCrc, SlicedEqualsBytewise) {
+  std::vector<unsigned char> data(4096 + 16);
+  uint32_t x = 12345;
+  for (auto& b : data) b = static_cast<unsigned char>((x = x * 1103515245u + 12345u) >> 24);
+  for (size_t offset = 0; offset < 8; ++offset)
+    for (size_t n : {0, 1, 7, 8, 9, 15, 16, 17, 63, 64, 65, 1000, 4096}) {
+      SCOPED_TRACE("offset " + std::to_string(offset) + ", length " + std::to_string(n));
+      EXPECT_EQ(crc32(data.data() + offset, n), firl::crc32_bytewise(data.data() + offset, n));
+      EXPECT_EQ(crc32(data.data() + offset, n, 0xDEADBEEFu), firl::crc32_bytewise(data.data() + offset, n, 0xDEADBEEFu));
+    }
+  EXPECT_NE(crc32(data.data(), 4096), crc32(data.data() + 1, 4096));
 }
 
 class McapRoundTrip : public ::testing::TestWithParam<Compression> {};
