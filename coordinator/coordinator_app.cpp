@@ -519,6 +519,12 @@ struct CoordinatorApp::Impl {
       double cov_sum = 0, inside_sum = 0, reward_sum = 0;
       world::Metrics last{};
       uint32_t steps = 0, held_ep = 0;
+      // Where the episode's wall time went: the agents' rounds (perceptions out to the last
+      // decision in), those of them that asked for a newer weights version (deterministic: they
+      // include the learner's updates up to the push, and the push), and the waits for the
+      // learner's answer to a graph step; the rest is the world and the outputs.
+      double swarm_s = 0, push_s = 0, learner_s = 0;
+      uint32_t pushed = 0, version_before = min_version;
       uint32_t r = 0;
       for (; r < rounds && !stopping && !replay_from; ++r) {
         // Perceive
@@ -533,7 +539,11 @@ struct CoordinatorApp::Impl {
         scope_exports(perceptions);
         refresh_inproc_weights(deterministic ? min_version : 0);
         // Decide
+        const auto round_t0 = Clock::now();
         std::vector<std::optional<Decision>> decisions = link->round(perceptions);
+        (deterministic && min_version != version_before ? push_s : swarm_s) += seconds_since(round_t0);
+        pushed += deterministic && min_version != version_before ? 1 : 0;
+        version_before = min_version;
         std::vector<uint16_t> actions(n(), 0);
         std::vector<bool> held(n(), false);
         std::vector<float> features;
@@ -599,6 +609,7 @@ struct CoordinatorApp::Impl {
           o << '\n';
           steps_csv.commit();  // readable while the run goes on
         }
+        const auto learner_t0 = Clock::now();
         if (deterministic || (sync_end && gs.last)) {
           min_version = wait_learner_next(ep, r, /*done=*/sync_end && gs.last);
         } else if (with_learner) {
@@ -606,6 +617,7 @@ struct CoordinatorApp::Impl {
         } else {
           poll_status();
         }
+        learner_s += seconds_since(learner_t0);
         nbrs = std::move(res.neighbours);
         if (r % 50 == 0) publish_status(ep, r, "round");
       }
@@ -640,6 +652,16 @@ struct CoordinatorApp::Impl {
             << (z < last.zones.size() ? last.zones[z].inside : 0u);
         o << '\n';
         episodes_csv.commit();
+      }
+      if (steps > 0) {
+        char line[300];
+        std::snprintf(line, sizeof line,
+                      "episode %u: %u rounds in %.2f s; a round: agents %.2f ms, waiting for the learner %.2f ms, "
+                      "world %.2f ms; %u rounds waited for new weights, %.1f ms each",
+                      ep, steps, wall, 1e3 * swarm_s / std::max(1u, steps - pushed), 1e3 * learner_s / steps,
+                      1e3 * std::max(0.0, wall - swarm_s - push_s - learner_s) / steps, pushed,
+                      pushed ? 1e3 * push_s / pushed : 0.0);
+        log(line);
       }
       if (!opt.quiet) {
         char line[256];
