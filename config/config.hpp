@@ -89,6 +89,10 @@ struct LearnerConfig {
   double eps_decay = 0.1;           // lambda in eps = min + (max - min) exp(-lambda episode)
   uint32_t weights_every = 50;      // publish weights every K updates (and at episode ends)
   bool deterministic = true;        // rounds wait for a due weight push (the update overlaps the next round)
+  // Deterministic, agents on this host: train on the announced steps only once the rounds wait for
+  // them (a push or an episode end due), leaving the cores to the agents until then. Off, or with
+  // the agents in-process (coordinator.inproc): train as the steps arrive, beside the rounds.
+  bool take_turns = true;
   int threads = 1;                  // libtorch intra-op threads
   // OpenBLAS under libtorch, applied by firl-learner (it sets the variables and re-executes
   // itself: OpenBLAS reads them at load time); a variable already in the environment wins.

@@ -266,6 +266,7 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
   ln.nonneg("eps_decay", l.eps_decay);
   ln.integer("weights_every", l.weights_every, 1, 100000000);
   ln.boolean("deterministic", l.deterministic);
+  ln.boolean("take_turns", l.take_turns);
   ln.integer("threads", l.threads, 1, 256);
   ln.string("blas_kernels", l.blas_kernels);
   ln.integer("blas_threads", l.blas_threads, 0, 256);
@@ -515,6 +516,7 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "eps_decay" << YAML::Value << l.eps_decay;
   e << YAML::Key << "weights_every" << YAML::Value << l.weights_every;
   e << YAML::Key << "deterministic" << YAML::Value << l.deterministic;
+  e << YAML::Key << "take_turns" << YAML::Value << l.take_turns;
   e << YAML::Key << "threads" << YAML::Value << l.threads;
   e << YAML::Key << "blas_kernels" << YAML::Value << l.blas_kernels;
   e << YAML::Key << "blas_threads" << YAML::Value << l.blas_threads;

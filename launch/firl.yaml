@@ -54,6 +54,9 @@ learner:
   deterministic: true   # rounds wait for the weight push when one is due (the update overlaps the next
                         # round) and for every agent's exports and decision (up to 30 s each):
                         # repeatable given the seed, slower under load
+  take_turns: true      # deterministic: train once the rounds wait for a push, leaving the cores to
+                        # the agents until then (agent processes on this host; 1.1x faster episodes
+                        # on 2 cores). false, or in-process agents: train beside the rounds
   threads: 1
   # OpenBLAS under libtorch (an OPENBLAS_* variable in the environment wins):
   blas_kernels: auto    # auto (Haswell's on an AVX2 CPU without AVX-512, else OpenBLAS's own

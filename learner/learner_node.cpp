@@ -41,6 +41,7 @@ struct LearnerNode::Impl {
     uint32_t losses = 0;
     double update_s = 0;  // wall time in the updates, summed
     uint32_t early = 0;   // steps whose "next" went on their arrival (see Pending)
+    uint32_t turns = 0;   // how many times the main thread took up announced steps after a pause
     float epsilon = 0;
     bool closed = false;  // its last round came (and its row was written)
   } ep;
@@ -72,6 +73,7 @@ struct LearnerNode::Impl {
     GraphStep step;
     bool well_formed = true;            // passed check_graph_step on arrival: may be announced
     std::optional<uint32_t> announced;  // the version its "next" named, if sent on arrival
+    bool starts_turn = false;           // the first announced step the main thread took in a row
   };
   struct Ahead {  // the last step announced or taken, and the counters after it
     bool valid = false;  // the steps that follow it may be announced on arrival
@@ -93,7 +95,11 @@ struct LearnerNode::Impl {
   Ahead ahead;                // guarded by inbox_mu
   uint64_t inbox_lost = 0;    // guarded by inbox_mu
   bool closing = false;       // guarded by inbox_mu: the last steps are being taken; announce no more
+  bool in_turn = false;       // main thread: the last step taken was announced, and taken in a row
   uint32_t step_actions = 0;  // the trainer's action count, for check_graph_step on the DDS thread
+  // Whether the rounds and the training take turns (rounds_wait): not with the agents in-process,
+  // where a round costs the coordinator's own core and the update overlaps it.
+  const bool take_turns = cfg.learner.deterministic && cfg.learner.take_turns && !cfg.coordinator.inproc;
 
   // The reader first: its DDS thread calls on_step, which uses the members declared after it.
   ~Impl() { steps_in.reset(); }
@@ -204,7 +210,7 @@ struct LearnerNode::Impl {
   // it trains on the queued steps in the hold that follows, with both BLAS threads to itself.
   bool rounds_wait() const {
     const Pending& front = inbox.front();
-    if (!front.announced || closing || !ahead.valid) return true;
+    if (!take_turns || !front.announced || closing || !ahead.valid) return true;
     if (ahead.version != trainer->version()) return true;
     size_t announced = 0;
     for (const Pending& p : inbox) announced += p.announced ? 1 : 0;
@@ -218,9 +224,14 @@ struct LearnerNode::Impl {
       log("graph steps lost: " + std::to_string(inbox_lost) + " (the queue holds " + std::to_string(kMaxPending) + ")");
       inbox_lost = 0;
     }
-    if (inbox.empty() || !rounds_wait()) return std::nullopt;
+    if (inbox.empty() || !rounds_wait()) {
+      in_turn = false;
+      return std::nullopt;
+    }
     Pending p = std::move(inbox.front());
     inbox.pop_front();
+    p.starts_turn = p.announced && !in_turn;
+    in_turn = p.announced.has_value();
     announce_ahead();  // one more may go now (kMaxAhead)
     return p;
   }
@@ -258,7 +269,8 @@ struct LearnerNode::Impl {
         std::to_string(cfg.learner.target_sync) + ", weights every " + std::to_string(cfg.learner.weights_every) +
         ", threads " + std::to_string(cfg.learner.threads) + " (" + blas_description() + "), seed " +
         std::to_string(cfg.seed) +
-        (cfg.learner.deterministic ? ", deterministic" : ", free-running"));
+        (cfg.learner.deterministic ? (take_turns ? ", deterministic, taking turns with the rounds" : ", deterministic")
+                                   : ", free-running"));
     status("ready");
   }
 
@@ -286,7 +298,7 @@ struct LearnerNode::Impl {
   }
 
   // `announced`: the version the step's "next" named on its arrival (see Pending), if it was sent then.
-  void handle(const GraphStep& s, std::optional<uint32_t> announced = std::nullopt) {
+  void handle(const GraphStep& s, std::optional<uint32_t> announced = std::nullopt, bool starts_turn = false) {
     // A learner joins at an episode start. Steps from the middle of an episode (this learner was
     // started, or restarted, while a coordinator ran) are dropped: the coordinator sees this
     // learner's "ready" status, naming the episode it needs, and plays that episode from round 0.
@@ -322,6 +334,7 @@ struct LearnerNode::Impl {
     last_round = s.round;
     ++ep.steps;
     if (announced) ++ep.early;
+    if (starts_turn) ++ep.turns;
     ep.coverage += s.coverage;
     ep.reward += s.mean_reward;
     ep.inside += s.inside;
@@ -358,9 +371,11 @@ struct LearnerNode::Impl {
                     ep.coverage / ep.steps, ep.reward / ep.steps, ep.losses ? ep.loss / ep.losses : 0.0,
                     static_cast<unsigned long long>(trainer->updates()), ep.losses ? 1e3 * ep.update_s / ep.losses : 0.0,
                     trainer->version(),
-                    cfg.learner.deterministic ? (", next sent on arrival for " + std::to_string(ep.early) + " of " +
-                                                 std::to_string(ep.steps) + " steps").c_str()
-                                              : "");
+                    cfg.learner.deterministic
+                        ? (", next sent on arrival for " + std::to_string(ep.early) + " of " + std::to_string(ep.steps) +
+                           " steps, trained in " + std::to_string(ep.turns) + " turns")
+                              .c_str()
+                        : "");
       log(line);
     }
     if (trainer->version() != next_version) {  // a bug: the coordinator asked the agents for another version
@@ -399,7 +414,7 @@ struct LearnerNode::Impl {
         // an earlier coordinator must not end a learner that has just started.
         if (c.kind == ControlKind::kShutdown && (run_started || any_step)) shutdown = true;
       }
-      while (auto p = next_pending()) handle(p->step, p->announced);
+      while (auto p = next_pending()) handle(p->step, p->announced, p->starts_turn);
       if (std::chrono::duration<double>(Clock::now() - last_heartbeat).count() > 1.0) status(any_step ? "ack" : "ready");
     }
     // Anything still queued, then the final outputs. A step arriving from here on is not
@@ -408,7 +423,7 @@ struct LearnerNode::Impl {
       std::lock_guard<std::mutex> lk(inbox_mu);
       closing = true;
     }
-    while (auto p = next_pending()) handle(p->step, p->announced);
+    while (auto p = next_pending()) handle(p->step, p->announced, p->starts_turn);
     // The checkpoint stays at the last episode end when this one is unfinished: `--resume` replays
     // an unfinished episode from round 0, so a checkpoint holding its first rounds' transitions and
     // updates would make the resumed training differ from an uninterrupted one.

@@ -87,6 +87,24 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
     // arrived, ahead of any updates still queued before it (learner_node.cpp, Pending).
     EXPECT_NE(log.find(", next sent on arrival for 21 of 30 steps"), std::string::npos) << log;
     EXPECT_NE(log.find(", next sent on arrival for 30 of 30 steps"), std::string::npos) << log;
+    // And the learner took turns with the rounds (learner.take_turns; its config does not say
+    // coordinator.inproc, the coordinator's --inproc does): it trained on the announced steps only
+    // once the rounds waited for a push. Episode 0 pushes at updates 10 and 20 and at its end, so
+    // its 21 announced steps were taken in at most 3 turns; episode 1 at 30, 40, 50 and its end: at
+    // most 4 (fewer when the main thread, still writing episode 0's checkpoint, finds the next
+    // push already due). A learner training beside the rounds shows more whenever its updates
+    // are faster than the rounds (here they are not always: these 9 agents' rounds are short,
+    // and it showed 3 and 3 with take_turns off), so the bound catches a learner that takes
+    // announced steps before the rounds wait, but not every time.
+    EXPECT_NE(log.find("deterministic, taking turns with the rounds"), std::string::npos) << log;
+    const std::regex turns_line("episode ([01]): .*, next sent on arrival for [0-9]+ of 30 steps, trained in ([0-9]+) turns");
+    int episodes_seen = 0;
+    for (std::sregex_iterator m(log.begin(), log.end(), turns_line), end; m != end; ++m, ++episodes_seen) {
+      const int turns = std::stoi((*m)[2]);
+      EXPECT_GE(turns, 1) << (*m)[0];
+      EXPECT_LE(turns, (*m)[1] == "0" ? 3 : 4) << (*m)[0];
+    }
+    EXPECT_EQ(episodes_seen, 2) << log;
     EXPECT_EQ(log.find("announcing graph steps on arrival stopped"), std::string::npos) << log;
     EXPECT_NE(log.find(kernels.empty() ? std::string("OpenBLAS's own kernels") : "OPENBLAS_CORETYPE=" + kernels),
               std::string::npos)
