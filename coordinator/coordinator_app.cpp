@@ -524,7 +524,7 @@ struct CoordinatorApp::Impl {
       // include the learner's updates up to the push, and the push), and the waits for the
       // learner's answer to a graph step; the rest is the world and the outputs.
       double swarm_s = 0, push_s = 0, learner_s = 0;
-      uint32_t pushed = 0, version_before = min_version;
+      uint32_t ordinary = 0, pushed = 0, version_before = min_version;
       uint32_t r = 0;
       for (; r < rounds && !stopping && !replay_from; ++r) {
         // Perceive
@@ -541,8 +541,9 @@ struct CoordinatorApp::Impl {
         // Decide
         const auto round_t0 = Clock::now();
         std::vector<std::optional<Decision>> decisions = link->round(perceptions);
-        (deterministic && min_version != version_before ? push_s : swarm_s) += seconds_since(round_t0);
-        pushed += deterministic && min_version != version_before ? 1 : 0;
+        const bool new_weights = deterministic && min_version != version_before;
+        (new_weights ? push_s : swarm_s) += seconds_since(round_t0);
+        ++(new_weights ? pushed : ordinary);
         version_before = min_version;
         std::vector<uint16_t> actions(n(), 0);
         std::vector<bool> held(n(), false);
@@ -658,7 +659,7 @@ struct CoordinatorApp::Impl {
         std::snprintf(line, sizeof line,
                       "episode %u: %u rounds in %.2f s; a round: agents %.2f ms, waiting for the learner %.2f ms, "
                       "world %.2f ms; %u rounds waited for new weights, %.1f ms each",
-                      ep, steps, wall, 1e3 * swarm_s / std::max(1u, steps - pushed), 1e3 * learner_s / steps,
+                      ep, steps, wall, ordinary ? 1e3 * swarm_s / ordinary : 0.0, 1e3 * learner_s / steps,
                       1e3 * std::max(0.0, wall - swarm_s - push_s - learner_s) / steps, pushed,
                       pushed ? 1e3 * push_s / pushed : 0.0);
         log(line);

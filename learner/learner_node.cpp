@@ -205,7 +205,8 @@ struct LearnerNode::Impl {
   // With inbox_mu held, on the main thread: whether the coordinator's rounds wait for this
   // learner. They do for a step not announced on arrival (its "next" goes when it is taken), for
   // the weights version the last announced step leaves when that is not yet published (a push,
-  // or an episode end, among the steps queued), and at the bound of kMaxAhead. Otherwise the
+  // or an episode end, among the steps queued), and at the bound of kMaxAhead (where, with
+  // weights_every above it, the learner takes one step for each one the rounds go on). Otherwise the
   // swarm is still running ahead on the versions it has, and the learner leaves it the cores:
   // it trains on the queued steps in the hold that follows, with both BLAS threads to itself.
   bool rounds_wait() const {

@@ -347,13 +347,18 @@ TEST(Security, LaunchTrainsASecureSwarm) {
     status = launch_swarm(out);
     // The same Fast DDS 2.9 gap one endpoint pair at a time: in ~1 of 3 clean-clone CI runs of
     // session 11 the recorder never matched the learner's weights writer, though it matched the
-    // learner's graph-step writer in the same participant pair (locally 0 of 16).
+    // learner's graph-step writer in the same participant pair (locally 0 of 16); in one of
+    // session 13 it never matched the coordinator's perception writers (perception=0 all run).
     const std::string rec = slurp(dir + "/" + out + "/logs/record.log");
-    const bool weights_matched = std::regex_search(rec, std::regex(R"(matched writers:.* weights=[1-9])"));
-    if (!unpaired(dir + "/" + out + "/logs/") && weights_matched) break;
+    std::string unmatched;
+    for (const char* topic : {"weights", "perception", "export"})
+      if (!std::regex_search(rec, std::regex(std::string("matched writers:.* ") + topic + "=[1-9]")))
+        unmatched += std::string(unmatched.empty() ? "" : ", ") + topic;
+    if (!unpaired(dir + "/" + out + "/logs/") && unmatched.empty()) break;
     ++pairing_failures;
     std::fprintf(stderr, "launch %d: %s never matched (Fast DDS 2.9, docs/deploy.md)\n", attempt,
-                 weights_matched ? "a pair of secure participants" : "the recorder and the learner's weights writer");
+                 unmatched.empty() ? "a pair of secure participants"
+                                   : ("the recorder and the writers of " + unmatched).c_str());
   }
   std::fprintf(stderr, "secure launches: %d hit the pairing limit before one ran\n", pairing_failures);
   const std::string logs = dir + "/" + out + "/logs/";
