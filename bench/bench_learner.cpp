@@ -49,12 +49,13 @@ firl::GraphStep lattice_step(std::mt19937_64& rng, uint32_t episode, uint32_t ro
 }  // namespace
 
 int main(int argc, char** argv) {
-  int threads = 1, iters = 400;
+  int threads = 1, iters = 400, batch = 0;
   bool cache = true, print_kernels = false;
   std::string kernels = "auto";
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--torch-threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--iters") && i + 1 < argc) iters = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--batch") && i + 1 < argc) batch = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-cache")) cache = false;
     else if (!std::strcmp(argv[i], "--kernels") && i + 1 < argc) kernels = argv[++i];
     else if (!std::strcmp(argv[i], "--print-kernels")) print_kernels = true;
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
   firl::learner::apply_blas_settings(cfg.learner, argv, &exec_error);
   if (!exec_error.empty()) std::fprintf(stderr, "bench_learner: warning: %s\n", exec_error.c_str());
   cfg.learner.threads = threads;
+  if (batch > 0) cfg.learner.batch = static_cast<uint32_t>(batch);
   firl::learner::DqnTrainer trainer(cfg);
   trainer.set_target_cache(cache);
   // Fill the buffer: episodes of 200 rounds give 199 transitions each.

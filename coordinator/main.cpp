@@ -4,11 +4,31 @@
 #include <CLI/CLI.hpp>
 
 #include <atomic>
+#include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <thread>
 
 #include "config/config.hpp"
 #include "coordinator/coordinator_app.hpp"
 #include "launch/signals.hpp"
+
+namespace {
+
+constexpr std::chrono::seconds kTeardownLimit{10};
+
+// Exits with `code` if the process is still running `limit` from now (its DDS teardown hung).
+void leave_if_teardown_outlasts(std::chrono::seconds limit, int code) {
+  std::thread([limit, code] {
+    std::this_thread::sleep_for(limit);
+    std::fprintf(stderr, "firl-coordinator: the DDS teardown took more than %lld s; leaving without it\n",
+                 static_cast<long long>(limit.count()));
+    std::fflush(nullptr);
+    std::_Exit(code);
+  }).detach();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App cli{"firl-coordinator: simulates the world, runs episodes, measures coverage"};
@@ -81,9 +101,22 @@ int main(int argc, char** argv) {
     firl::coordinator::CoordinatorApp app(std::move(opt));
     app_ptr = &app;
     if (stop_requested) app.stop();
-    const int rc = app.run();
-    app_ptr = nullptr;
-    return rc;
+    try {
+      const int rc = app.run();
+      app_ptr = nullptr;
+      return rc;
+    } catch (const std::exception& e) {
+      // Say what went wrong before the DDS teardown, and do not wait for it for ever: after a
+      // discovery timeout with 200 agent processes on 2 cores, deleting the readers waited on
+      // Fast DDS's event thread (busy with their discovery) for more than 10 minutes, with the
+      // error not yet printed.
+      app_ptr = nullptr;
+      const bool config = dynamic_cast<const firl::config::ConfigError*>(&e) != nullptr;
+      std::fprintf(stderr, config ? "firl-coordinator: %s\n" : "firl-coordinator: error: %s\n", e.what());
+      std::fflush(nullptr);
+      leave_if_teardown_outlasts(kTeardownLimit, config ? 2 : 1);
+      return config ? 2 : 1;
+    }
   } catch (const firl::config::ConfigError& e) {
     std::fprintf(stderr, "firl-coordinator: %s\n", e.what());
     return 2;
