@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
     // On the coordinator's shutdown the whole swarm leaves at once, and Fast DDS 2.9.1 can abort a
     // process that tears its participant down then (PDP.cpp:1140, `GUID_t::unknown() !=
     // remote_participant->m_guid`: a lease check meeting a participant being removed; 4 of 100
-    // agents at N = 100, bench/README.md). The agent's work is done and its last messages
+    // agents at N = 100, bench/HISTORY.md). The agent's work is done and its last messages
     // acknowledged (run() waited for that): it leaves without the teardown, and the others drop
     // it when its lease (10 s) expires. Not over the shared-memory transport (local-shm): its
     // port segments would stay behind. Its data-sharing segments it unlinks itself.

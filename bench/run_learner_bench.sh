@@ -20,6 +20,10 @@ peers="${FIRL_PEERS:-$here/../../shared/peers}"
 py=/usr/bin/python3
 [ -x "$bin" ] || { echo "missing $bin (configure with -DFIRL_BUILD_BENCH=ON, build target bench_learner)" >&2; exit 1; }
 [ -f "$peers/pytorch_dqn_dense.py" ] || { echo "missing the Python peers in $peers (set FIRL_PEERS)" >&2; exit 1; }
+"$py" -c "import torch" 2>/dev/null || {
+  echo "$py cannot import torch: the peers need Debian's python3-torch (FIRL_WITH_PY_PEERS=1 scripts/install_deps.sh)" >&2
+  exit 1
+}
 
 # The kernels: firl's (auto, or the environment's) and OpenBLAS's own choice for this CPU.
 kern="$("$bin" --print-kernels)"
