@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <thread>
 
 #include "config/config.hpp"
@@ -67,11 +68,16 @@ int main(int argc, char** argv) {
   CLI11_PARSE(cli, argc, argv);
 
   firl::coordinator::CoordinatorApp* app_ptr = nullptr;
+  // Outlives the catch blocks: its DDS teardown comes after the error is printed. After a
+  // discovery timeout with 200 agent processes on 2 cores, deleting the readers waited on Fast
+  // DDS's event thread (busy with their discovery) for more than 10 minutes.
+  std::unique_ptr<firl::coordinator::CoordinatorApp> app;
   std::atomic<bool> stop_requested{false};
   firl::launch::on_termination([&] {
     stop_requested = true;
     if (app_ptr) app_ptr->stop();
   });
+  int rc = 1;
   try {
     firl::coordinator::Options opt;
     opt.config_path = config_path;
@@ -98,30 +104,22 @@ int main(int argc, char** argv) {
     if (!opt.train && opt.config.agent.policy == firl::config::PolicyKind::kLearned && policy_file.empty())
       throw std::runtime_error("--mode eval with agent.policy learned needs --policy FILE "
                                "(or --agent-policy field-following)");
-    firl::coordinator::CoordinatorApp app(std::move(opt));
-    app_ptr = &app;
-    if (stop_requested) app.stop();
-    try {
-      const int rc = app.run();
-      app_ptr = nullptr;
-      return rc;
-    } catch (const std::exception& e) {
-      // Say what went wrong before the DDS teardown, and do not wait for it for ever: after a
-      // discovery timeout with 200 agent processes on 2 cores, deleting the readers waited on
-      // Fast DDS's event thread (busy with their discovery) for more than 10 minutes, with the
-      // error not yet printed.
-      app_ptr = nullptr;
-      const bool config = dynamic_cast<const firl::config::ConfigError*>(&e) != nullptr;
-      std::fprintf(stderr, config ? "firl-coordinator: %s\n" : "firl-coordinator: error: %s\n", e.what());
-      std::fflush(nullptr);
-      leave_if_teardown_outlasts(kTeardownLimit, config ? 2 : 1);
-      return config ? 2 : 1;
-    }
+    app = std::make_unique<firl::coordinator::CoordinatorApp>(std::move(opt));
+    app_ptr = app.get();
+    if (stop_requested) app->stop();
+    rc = app->run();
+    app_ptr = nullptr;
+    return rc;
   } catch (const firl::config::ConfigError& e) {
+    app_ptr = nullptr;
     std::fprintf(stderr, "firl-coordinator: %s\n", e.what());
-    return 2;
+    rc = 2;
   } catch (const std::exception& e) {
+    app_ptr = nullptr;
     std::fprintf(stderr, "firl-coordinator: error: %s\n", e.what());
-    return 1;
+    rc = 1;
   }
+  std::fflush(nullptr);
+  leave_if_teardown_outlasts(kTeardownLimit, rc);
+  return rc;  // app's teardown runs here
 }
