@@ -200,10 +200,9 @@ UpdateStats DqnTrainer::Impl::update_gnn() {
   const auto y = r + static_cast<float>(cfg.learner.gamma) * m;       // [T] TD targets
 
   // Q(s, a) of the online network on every node of the batch: only the taken action's row of
-  // l2 is needed, so gather it instead of computing all actions (same values, less work).
+  // l2 is needed, so taken_q computes that one instead of all actions (same values, less work).
   const auto z = gnn_online->trunk_nodes(cur);                        // [T, hidden2]
-  const auto w2 = gnn_online->l2->weight.index_select(0, a);          // [T, hidden2]
-  const auto q = (z * w2).sum(1) + gnn_online->l2->bias.index_select(0, a);  // [T]
+  const auto q = taken_q(z, gnn_online->l2->weight, gnn_online->l2->bias, a);  // [T]
   return finish(q, y);
 }
 

@@ -157,6 +157,90 @@ torch::Tensor SuperGatMxImpl::forward_edges(const torch::Tensor& x, const torch:
   return torch::nn::functional::linear(agg, w, bias);                 // [n, C]
 }
 
+namespace {
+
+// z_i . w_k with eight partial sums, so that the compiler can keep them in vector lanes.
+inline float dot(const float* z, const float* w, int64_t c) {
+  float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  int64_t j = 0;
+  for (; j + 8 <= c; j += 8)
+    for (int l = 0; l < 8; ++l) acc[l] += z[j + l] * w[j + l];
+  float s = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+  for (; j < c; ++j) s += z[j] * w[j];
+  return s;
+}
+
+struct TakenQ : torch::autograd::Function<TakenQ> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& z,
+                               const torch::Tensor& w, const torch::Tensor& b, const torch::Tensor& a) {
+    const auto zc = z.contiguous(), wc = w.contiguous(), bc = b.contiguous(), ac = a.contiguous();
+    ctx->save_for_backward({zc, wc, ac});
+    const int64_t n = zc.size(0), c = zc.size(1);
+    auto q = torch::empty({n}, zc.options());                         // [T]
+    const float* zp = zc.data_ptr<float>();
+    const float* wp = wc.data_ptr<float>();
+    const float* bp = bc.data_ptr<float>();
+    const int64_t* ap = ac.data_ptr<int64_t>();
+    float* qp = q.data_ptr<float>();
+    for (int64_t i = 0; i < n; ++i) qp[i] = dot(zp + i * c, wp + ap[i] * c, c) + bp[ap[i]];
+    return q;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const auto& z = saved[0];
+    const auto& w = saved[1];
+    const auto& a = saved[2];
+    const auto g = grads[0].contiguous();                             // [T]
+    const int64_t n = z.size(0), c = z.size(1);
+    auto gz = torch::empty_like(z);                                   // [T, C]
+    auto gw = torch::zeros_like(w);                                   // [A, C]
+    auto gb = torch::zeros({w.size(0)}, w.options());                 // [A]
+    const float* zp = z.data_ptr<float>();
+    const float* wp = w.data_ptr<float>();
+    const float* gp = g.data_ptr<float>();
+    const int64_t* ap = a.data_ptr<int64_t>();
+    float* gzp = gz.data_ptr<float>();
+    float* gwp = gw.data_ptr<float>();
+    float* gbp = gb.data_ptr<float>();
+    for (int64_t i = 0; i < n; ++i) {
+      const float gi = gp[i];
+      const float* wr = wp + ap[i] * c;
+      const float* zr = zp + i * c;
+      float* gzr = gzp + i * c;
+      float* gwr = gwp + ap[i] * c;
+      for (int64_t j = 0; j < c; ++j) {
+        gzr[j] = gi * wr[j];
+        gwr[j] += gi * zr[j];
+      }
+      gbp[ap[i]] += gi;
+    }
+    return {gz, gw, gb, torch::Tensor()};
+  }
+};
+
+}  // namespace
+
+torch::Tensor taken_q(const torch::Tensor& z, const torch::Tensor& w, const torch::Tensor& b,
+                      const torch::Tensor& a) {
+  const bool fits = z.dim() == 2 && w.dim() == 2 && b.dim() == 1 && a.dim() == 1 &&
+                    z.size(1) == w.size(1) && b.size(0) == w.size(0) && a.size(0) == z.size(0) &&
+                    z.scalar_type() == torch::kFloat && w.scalar_type() == torch::kFloat &&
+                    b.scalar_type() == torch::kFloat && a.scalar_type() == torch::kLong;
+  if (!fits)
+    throw std::invalid_argument("taken_q: expected z [T, C] float, w [A, C] float, b [A] float, a [T] int64; got z " +
+                                std::string(z.sizes().vec().empty() ? "[]" : c10::str(z.sizes())) + ", w " +
+                                c10::str(w.sizes()) + ", b " + c10::str(b.sizes()) + ", a " + c10::str(a.sizes()));
+  if (a.numel() > 0) {
+    const auto lo = a.min().item<int64_t>(), hi = a.max().item<int64_t>();
+    if (lo < 0 || hi >= w.size(0))
+      throw std::invalid_argument("taken_q: action " + std::to_string(lo < 0 ? lo : hi) + " outside the " +
+                                  std::to_string(w.size(0)) + " rows of w");
+  }
+  return TakenQ::apply(z, w, b, a);
+}
+
 GnnQNetImpl::GnnQNetImpl(const policy::Spec& s) : spec(s) {
   conv = register_module("conv", SuperGatMx(s.in, s.hidden));
   l1 = register_module("l1", linear(s.hidden, s.hidden2));
@@ -170,10 +254,11 @@ torch::Tensor GnnQNetImpl::forward(const torch::Tensor& x, const torch::Tensor& 
 }
 
 torch::Tensor GnnQNetImpl::trunk_nodes(const DenseBatch& batch) {
-  auto z = torch::relu(conv(batch.x, batch.blocked));                 // [B, N, hidden]
+  // ReLUs in place: the layers below need their inputs, not their outputs, for the gradient.
+  auto z = conv(batch.x, batch.blocked).relu_();                      // [B, N, hidden]
   z = z.reshape({-1, z.size(2)});                                     // [B*N, hidden]
   if (batch.index.defined()) z = z.index_select(0, batch.index);      // [T, hidden]
-  return torch::relu(l1(z));                                          // [T, hidden2]
+  return l1(z).relu_();                                               // [T, hidden2]
 }
 
 torch::Tensor GnnQNetImpl::forward_nodes(const DenseBatch& batch) {

@@ -74,6 +74,14 @@ struct GnnQNetImpl : torch::nn::Module {
 };
 TORCH_MODULE(GnnQNet);
 
+// Q-values of the taken actions, q_i = z_i . w[a_i] + b[a_i], for z [T, C], w [A, C], b [A] and
+// a [T] int64: the same values as gathering column a_i of the full layer z w^T + b, with a
+// gradient for z, w and b. Forward and backward each make one pass over z, where gathering the
+// rows of w and multiplying (index_select, mul, sum and their gradients) made nine over [T, C]
+// tensors that outgrow the cache. Throws std::invalid_argument on shapes that do not fit.
+torch::Tensor taken_q(const torch::Tensor& z, const torch::Tensor& w, const torch::Tensor& b,
+                      const torch::Tensor& a);
+
 // MLP baseline: l0 -> ReLU -> l1 -> ReLU -> l2, per agent. [n, in] -> [n, actions].
 struct MlpQNetImpl : torch::nn::Module {
   explicit MlpQNetImpl(const policy::Spec& spec);

@@ -198,3 +198,49 @@ TEST(QNetTorch, MergedBatchEqualsPerGraph) {
   EXPECT_THROW(fl::make_dense_batch({bad.ref(3)}, 3), std::invalid_argument);
   EXPECT_THROW(fl::make_block_batch({graphs[0].ref(3)}, 4), std::invalid_argument);
 }
+
+// taken_q against its definition, column a_i of z w^T + b: the values, and the gradients of z, w
+// and b (by autograd through the full layer) for a loss that weights every node differently.
+// Actions repeat across nodes and one action is never taken, so its rows must get no gradient.
+TEST(QNetTorch, TakenQEqualsGatherOfTheFullLayer) {
+  torch::manual_seed(7);
+  const int64_t t = 83, c = 61, actions = 9;  // c not a multiple of 8: the dot's tail too
+  const auto z0 = torch::randn({t, c});
+  const auto w0 = torch::randn({actions, c});
+  const auto b0 = torch::randn({actions});
+  auto a = torch::randint(0, actions - 1, {t}, torch::kLong);  // action 8 never taken
+  a[0] = 3;
+  a[1] = 3;
+  const auto weight = torch::rand({t});
+
+  auto z = z0.clone().requires_grad_(true), w = w0.clone().requires_grad_(true), b = b0.clone().requires_grad_(true);
+  const auto q = fl::taken_q(z, w, b, a);
+  (q * weight).sum().backward();
+
+  auto zr = z0.clone().requires_grad_(true), wr = w0.clone().requires_grad_(true), br = b0.clone().requires_grad_(true);
+  const auto qr = torch::nn::functional::linear(zr, wr, br).gather(1, a.unsqueeze(1)).squeeze(1);
+  (qr * weight).sum().backward();
+
+  ASSERT_EQ(q.sizes(), qr.sizes());
+  EXPECT_LT((q - qr).abs().max().item<float>(), 1e-4f);
+  EXPECT_LT((z.grad() - zr.grad()).abs().max().item<float>(), 1e-5f);
+  EXPECT_LT((w.grad() - wr.grad()).abs().max().item<float>(), 1e-4f);
+  EXPECT_LT((b.grad() - br.grad()).abs().max().item<float>(), 1e-5f);
+  EXPECT_EQ(w.grad()[actions - 1].abs().sum().item<float>(), 0.0f);
+  EXPECT_GT(w.grad()[3].abs().sum().item<float>(), 0.0f);
+}
+
+TEST(QNetTorch, TakenQNamesShapesThatDoNotFit) {
+  const auto z = torch::zeros({4, 8}), w = torch::zeros({3, 8}), b = torch::zeros({3});
+  const auto a = torch::zeros({4}, torch::kLong);
+  EXPECT_NO_THROW(fl::taken_q(z, w, b, a));
+  EXPECT_THROW(fl::taken_q(z, torch::zeros({3, 7}), b, a), std::invalid_argument);
+  EXPECT_THROW(fl::taken_q(z, w, b, torch::zeros({5}, torch::kLong)), std::invalid_argument);
+  EXPECT_THROW(fl::taken_q(z, w, b, torch::zeros({4})), std::invalid_argument);  // float actions
+  try {
+    fl::taken_q(z, w, b, torch::full({4}, 3, torch::kLong));
+    FAIL() << "an action outside w was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("action 3 outside the 3 rows"), std::string::npos) << e.what();
+  }
+}
