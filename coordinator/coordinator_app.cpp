@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -290,6 +291,16 @@ struct CoordinatorApp::Impl {
     return s;
   }
 
+  // One line on how far discovery has come, for a swarm that takes a while to find itself.
+  std::string discovery_progress(double elapsed_s) const {
+    size_t linked = 0;
+    for (const auto& [i, st] : agents) linked += st.first.text == kLinked;
+    char head[48];
+    std::snprintf(head, sizeof head, "after %.0f s: ", elapsed_s);
+    return head + std::to_string(agents.size()) + " of " + std::to_string(n()) + " agents report status, " +
+           std::to_string(linked) + " of them linked to this coordinator";
+  }
+
   void wait_for_agents() {
     if (inprocess()) {
       if (opt.wait_recorder) log("--wait-recorder: ignored with in-process agents (their traffic is not on DDS)");
@@ -297,9 +308,16 @@ struct CoordinatorApp::Impl {
     }
     const auto t0 = Clock::now();
     Clock::time_point last_wait_status{};
+    // Progress every 10 s, or twice within a shorter timeout.
+    const double progress_every_s = std::min(10.0, cfg.coordinator.discovery_timeout_s / 2.0);
+    auto last_progress = t0;
     log("waiting for " + std::to_string(n()) + " agents" + (opt.wait_recorder ? " and a recorder" : ""));
     while (!stopping) {
       poll_status();
+      if (seconds_since(last_progress) >= progress_every_s) {
+        log(discovery_progress(seconds_since(t0)));
+        last_progress = Clock::now();
+      }
       // Present, and listening on both sides: round 0's perceptions must not go out before every
       // agent has matched this coordinator's endpoints (its view of the match can come first).
       const bool swarm_ready = agents.size() >= n() && unlinked_agents().empty() && link->ready();

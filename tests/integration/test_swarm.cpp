@@ -17,6 +17,7 @@
 #include <signal.h>
 
 #include <random>
+#include <regex>
 #include <vector>
 
 #include "harness.hpp"
@@ -228,6 +229,9 @@ TEST(Swarm, MissingAgentIsNamed) {
   const std::string log = slurp(dir + "/coordinator.log");
   EXPECT_NE(log.find("agents did not appear within"), std::string::npos) << log;
   EXPECT_NE(log.find("1 of 4 missing: 2"), std::string::npos) << log;
+  // Progress while it waited (every timeout / 2 = 2 s here), counting agents, never the missing one.
+  EXPECT_TRUE(std::regex_search(log, std::regex("after 2 s: [0-3] of 4 agents report status, [0-3] of them linked")))
+      << log;
   // No round was played.
   EXPECT_EQ(read_csv(dir + "/out/steps.csv").size(), 1u);
   // The agents that did start are still waiting; they stop cleanly on SIGTERM.
