@@ -1,8 +1,8 @@
 #include "coordinator/coordinator_app.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>

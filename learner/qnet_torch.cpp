@@ -230,7 +230,7 @@ torch::Tensor taken_q(const torch::Tensor& z, const torch::Tensor& w, const torc
                     b.scalar_type() == torch::kFloat && a.scalar_type() == torch::kLong;
   if (!fits)
     throw std::invalid_argument("taken_q: expected z [T, C] float, w [A, C] float, b [A] float, a [T] int64; got z " +
-                                std::string(z.sizes().vec().empty() ? "[]" : c10::str(z.sizes())) + ", w " +
+                                c10::str(z.sizes()) + ", w " +
                                 c10::str(w.sizes()) + ", b " + c10::str(b.sizes()) + ", a " + c10::str(a.sizes()));
   if (a.numel() > 0) {
     const auto lo = a.min().item<int64_t>(), hi = a.max().item<int64_t>();
