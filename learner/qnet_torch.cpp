@@ -232,13 +232,14 @@ torch::Tensor taken_q(const torch::Tensor& z, const torch::Tensor& w, const torc
     throw std::invalid_argument("taken_q: expected z [T, C] float, w [A, C] float, b [A] float, a [T] int64; got z " +
                                 c10::str(z.sizes()) + ", w " +
                                 c10::str(w.sizes()) + ", b " + c10::str(b.sizes()) + ", a " + c10::str(a.sizes()));
-  if (a.numel() > 0) {
-    const auto lo = a.min().item<int64_t>(), hi = a.max().item<int64_t>();
-    if (lo < 0 || hi >= w.size(0))
-      throw std::invalid_argument("taken_q: action " + std::to_string(lo < 0 ? lo : hi) + " outside the " +
+  // A plain loop over the actions: no reductions dispatched and synchronised on every update.
+  const auto ac = a.contiguous();
+  const int64_t* ap = ac.data_ptr<int64_t>();
+  for (int64_t i = 0; i < ac.numel(); ++i)
+    if (ap[i] < 0 || ap[i] >= w.size(0))
+      throw std::invalid_argument("taken_q: action " + std::to_string(ap[i]) + " outside the " +
                                   std::to_string(w.size(0)) + " rows of w");
-  }
-  return TakenQ::apply(z, w, b, a);
+  return TakenQ::apply(z, w, b, ac);
 }
 
 GnnQNetImpl::GnnQNetImpl(const policy::Spec& s) : spec(s) {
