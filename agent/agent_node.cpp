@@ -60,7 +60,10 @@ struct AgentNode::Impl {
   dds::Signal signal;
   std::unique_ptr<dds::Reader<Control>> control_in;
   std::unique_ptr<dds::Reader<WeightsMsg>> weights_in;
-  std::unique_ptr<dds::Reader<Export>> exports_in;
+  std::unique_ptr<dds::Reader<Export>> exports_in;  // dds.scope_by partition: one reader, moved between partitions
+  // dds.scope_by topic: one reader per agent in scope, on that agent's export topic.
+  std::map<uint32_t, std::unique_ptr<dds::Reader<Export>>> export_readers;
+  uint64_t exports_of_dropped = 0;  // messages heard by readers of export_readers since deleted
   std::unique_ptr<dds::Reader<Perception>> perception_in;
   std::unique_ptr<dds::Writer<Export>> export_out;
   std::unique_ptr<dds::Writer<Decision>> decision_out;
@@ -138,11 +141,39 @@ struct AgentNode::Impl {
     want.erase(std::unique(want.begin(), want.end()), want.end());
     std::optional<std::vector<uint32_t>> next = rescope(scope, std::move(want), cfg.dds.export_slack);
     if (!next) return;
-    std::vector<std::string> parts;
-    for (uint32_t u : *next) parts.push_back(dds::export_partition(u));
-    exports_in->set_partitions(parts, dds::kNoExports);
+    subscribe_exports(*next);
     scope = std::move(*next);
     ++scope_changes;
+  }
+
+  bool by_topic() const { return config::per_agent_topics(cfg.dds); }
+  // Listens to the exports of `ids` (sorted) and no others.
+  void subscribe_exports(const std::vector<uint32_t>& ids) {
+    if (!by_topic()) {
+      std::vector<std::string> parts;
+      for (uint32_t u : ids) parts.push_back(dds::export_partition(u));
+      exports_in->set_partitions(parts, dds::kNoExports);
+      return;
+    }
+    for (auto it = export_readers.begin(); it != export_readers.end();) {
+      if (std::binary_search(ids.begin(), ids.end(), it->first)) {
+        ++it;
+        continue;
+      }
+      exports_of_dropped += it->second->counters().messages.load();
+      it = export_readers.erase(it);
+    }
+    for (uint32_t u : ids)
+      if (export_readers.count(u) == 0)
+        export_readers.emplace(u, std::make_unique<dds::Reader<Export>>(
+                                      *participant, nullptr, [this](Export&& e) { on_export(std::move(e)); }, 1000,
+                                      "", dds::agent_topic<Export>(u)));
+  }
+  uint64_t exports_heard() const {
+    if (!by_topic()) return exports_in->counters().messages.load();
+    uint64_t n = exports_of_dropped;
+    for (const auto& [u, r] : export_readers) n += r->counters().messages.load();
+    return n;
   }
 
   uint32_t weights_rejected = 0;
@@ -156,6 +187,7 @@ struct AgentNode::Impl {
   ~Impl() {
     perception_in.reset();
     exports_in.reset();
+    export_readers.clear();
     weights_in.reset();
     control_in.reset();
     export_out.reset();
@@ -221,13 +253,26 @@ struct AgentNode::Impl {
       install(w, opt.policy_file);
     }
     weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
-    // Exports: each agent writes in a partition of its own; this one listens to those its radio
-    // reaches (scope_exports), or to all.
-    exports_in = make_export_reader();
-    // Only this agent's perceptions: the coordinator writes each agent's in a partition of its own.
-    perception_in = std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000,
-                                                              dds::perception_partition(id));
-    export_out = std::make_unique<dds::Writer<Export>>(*participant, dds::export_partition(id));
+    // Exports: each agent writes in a partition (or on a topic) of its own; this one listens to
+    // those its radio reaches (scope_exports), or to all.
+    if (by_topic()) {
+      if (cfg.dds.export_scope == config::ExportScope::kAll) {
+        std::vector<uint32_t> all;
+        for (uint32_t u = 0; u < cfg.world.num_agents(); ++u)
+          if (u != id) all.push_back(u);
+        subscribe_exports(all);
+      }
+    } else {
+      exports_in = make_export_reader();
+    }
+    // Only this agent's perceptions: the coordinator writes each agent's in a partition (or on a
+    // topic) of its own.
+    const std::string own_partition = by_topic() ? "" : dds::perception_partition(id);
+    const std::string own_topic = by_topic() ? dds::agent_topic<Perception>(id) : "";
+    perception_in = std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000, own_partition,
+                                                              own_topic);
+    export_out = by_topic() ? std::make_unique<dds::Writer<Export>>(*participant, "", dds::agent_topic<Export>(id))
+                            : std::make_unique<dds::Writer<Export>>(*participant, dds::export_partition(id));
     decision_out = std::make_unique<dds::Writer<Decision>>(*participant);
     joined_at = Clock::now();
     link_notice_at = joined_at + std::chrono::seconds(kLinkNoticeS);
@@ -572,14 +617,14 @@ struct AgentNode::Impl {
     status_out->wait_acked(1.0);
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
-    char heard[200];
+    char heard[256];
     std::snprintf(heard, sizeof heard,
-                  "; exports heard %.2f per round over %llu rounds (scope %s, %llu changes, %llu re-sent)",
-                  rounds_run ? double(exports_in->counters().messages.load()) / double(rounds_run)
-                             : 0.0,
+                  "; exports heard %.2f per round over %llu rounds (scope %s by %s, %llu changes, %llu re-sent); "
+                  "%d participants known",
+                  rounds_run ? double(exports_heard()) / double(rounds_run) : 0.0,
                   static_cast<unsigned long long>(rounds_run), config::to_string(cfg.dds.export_scope).c_str(),
-                  static_cast<unsigned long long>(scope_changes),
-                  static_cast<unsigned long long>(exports_resent));
+                  by_topic() ? "topic" : "partition", static_cast<unsigned long long>(scope_changes),
+                  static_cast<unsigned long long>(exports_resent), participant->remote_participants());
     log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + "; peak RSS " +
         std::to_string(ru.ru_maxrss / 1024) + " MB" + heard);
     return 0;

@@ -17,6 +17,9 @@
 #   FIRL_BENCH_POLICY    random (default: the lattice density stays put, so neighbourhoods keep
 #                        their size as N grows) | field-following (the swarm gathers on the phenomenon)
 #   FIRL_BENCH_DISCOVERY_S  give up on a run whose agents are not all present after this (default 120)
+#   FIRL_BENCH_SCOPE_BY  auto (default: topic with the discovery server, else partition) | partition
+#                        | topic: dds.scope_by, per-agent traffic in a partition of one topic or on
+#                        a topic of its own per agent
 # The world is the case study's lattice (200 m cells), grown with N (5x5, 5x10, 10x10, 10x20),
 # so density is the same at every N.
 set -euo pipefail
@@ -31,6 +34,9 @@ EPISODES="${FIRL_BENCH_EPISODES:-2}"
 ALL_NS=" ${FIRL_BENCH_ALL_NS:-25 100} "
 POLICY="${FIRL_BENCH_POLICY:-random}"
 DISC="${FIRL_BENCH_DISCOVERY_S:-120}"
+SCOPE_BY="${FIRL_BENCH_SCOPE_BY:-auto}"
+[[ $SCOPE_BY == auto || $SCOPE_BY == partition || $SCOPE_BY == topic ]] ||
+  { echo "FIRL_BENCH_SCOPE_BY: expected auto, partition or topic, got '$SCOPE_BY'" >&2; exit 2; }
 case "${FIRL_BENCH_PROFILE:-local}" in
   local|local-shm|discovery-server) PROFILES=("${FIRL_BENCH_PROFILE:-local}") ;;
   both) PROFILES=(local discovery-server) ;; all) PROFILES=(local local-shm discovery-server) ;;
@@ -40,9 +46,9 @@ domain=$(( 212 + $$ % 10 ))  # 213-232 with the increments; tests use up to 211 
 
 printf "machine: %s, %s cores, %s; policy %s, %s episodes x %s rounds per run\n" "$(uname -r)" "$(nproc)" \
   "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')" "$POLICY" "$EPISODES" "$ROUNDS"
-FMT="%-5s %-10s %-16s %-6s %11s %10s %10s %14s %13s %10s %9s"
+FMT="%-5s %-10s %-16s %-16s %11s %10s %10s %14s %13s %6s %10s %9s"
 printf "$FMT\n" "N" "mode" "profile" "scope" "discovery_s" "rounds/s" "steady_r/s" "ms/round/agent" "exports/agent" \
-  "agent_MB" "cpu_s"
+  "known" "agent_MB" "cpu_s"
 
 median() {  # FORMAT: the median of the numbers on stdin (the lower one of an even count), or "-"
   sort -g | awk -v f="$1" '{a[NR]=$1} END {if (NR) printf f, a[int((NR+1)/2)]; else print "-"}'
@@ -54,10 +60,13 @@ run_one() {  # n mode profile scope
   rows=$(awk -v n="$n" 'BEGIN {r = int(sqrt(n)); while (n % r) r--; print r}'); cols=$(( n / rows ))
   domain=$((domain + 1))
   local dir="$OUT/n${n}_${mode}_${profile}_${scope}"; mkdir -p "$dir"
-  local dds="{export_scope: $scope, profile: $profile}"
+  local label="$scope" by="$SCOPE_BY"  # the scope as shown: radio/topic, all/partition, ...
+  [[ $by == auto ]] && { [[ $profile == discovery-server ]] && by=topic || by=partition; }
+  [[ $mode == processes ]] && label="$scope/$by"
+  local dds="{export_scope: $scope, scope_by: $SCOPE_BY, profile: $profile}"
   local server=""
   if [[ $profile == discovery-server ]]; then  # firl launch starts the server (held to 127.0.0.1)
-    dds="{export_scope: $scope, profile: discovery-server, server: \"127.0.0.1:$(( 12000 + domain ))\", interfaces: [127.0.0.1]}"
+    dds="{export_scope: $scope, scope_by: $SCOPE_BY, profile: discovery-server, server: \"127.0.0.1:$(( 12000 + domain ))\", interfaces: [127.0.0.1]}"
     server=", discovery_server: true"
   fi
   cat > "$dir/swarm.yaml" <<YAML
@@ -73,19 +82,20 @@ YAML
   local cpu; cpu=$(tail -1 "$dir/time" 2>/dev/null | awk '{printf "%.1f", $1 + $2}' || echo -)
   local disc; disc=$(grep -ho "present after [0-9.]*" "$dir/run/logs/coordinator.log" 2>/dev/null | awk '{printf "%.2f", $3}' || true)
   if [[ $ok == 0 || ! -s "$dir/run/episodes.csv" ]]; then
-    printf "$FMT   failed: %s\n" "$n" "$mode" "$profile" "$scope" "${disc:-none}" - - - - - "$cpu" \
+    printf "$FMT   failed: %s\n" "$n" "$mode" "$profile" "$label" "${disc:-none}" - - - - - - "$cpu" \
       "$(tail -1 "$dir/run/logs/coordinator.log" 2>/dev/null | cut -c1-90)"
     return
   fi
   local wall steady  # episodes.csv: wall_s is column 10; the first episode, then the median of the others
   wall=$(awk -F, 'NR==2 {print $10}' "$dir/run/episodes.csv")
   steady=$(awk -F, -v R="$ROUNDS" 'NR>2 && $10 > 0 {print R / $10}' "$dir/run/episodes.csv" | median "%.1f")
-  local rss heard
+  local rss heard known
   rss=$(grep -ho "peak RSS [0-9]*" "$dir"/run/logs/agent_*.log 2>/dev/null | awk '{print $3}' | median "%s" || true)
   heard=$(grep -ho "exports heard [0-9.]*" "$dir"/run/logs/agent_*.log 2>/dev/null | awk '{print $3}' | median "%.1f" || true)
-  awk -v n="$n" -v m="$mode" -v p="$profile" -v s="$scope" -v w="$wall" -v d="${disc:--}" -v r="$rss" -v h="$heard" \
-      -v R="$ROUNDS" -v c="$cpu" -v st="$steady" -v f="$FMT" \
-    'BEGIN {printf f "\n", n, m, p, s, d, sprintf("%.1f", R / w), st, sprintf("%.3f", 1000 * w / R / n), h, r, c}'
+  known=$(grep -ho "[0-9]* participants known$" "$dir"/run/logs/agent_*.log 2>/dev/null | awk '{print $1}' | median "%s" || true)
+  awk -v n="$n" -v m="$mode" -v p="$profile" -v s="$label" -v w="$wall" -v d="${disc:--}" -v r="$rss" -v h="$heard" \
+      -v k="${known:--}" -v R="$ROUNDS" -v c="$cpu" -v st="$steady" -v f="$FMT" \
+    'BEGIN {printf f "\n", n, m, p, s, d, sprintf("%.1f", R / w), st, sprintf("%.3f", 1000 * w / R / n), h, k, r, c}'
 }
 
 for n in "${NS[@]}"; do
@@ -96,5 +106,6 @@ for n in "${NS[@]}"; do
   run_one "$n" inproc local radio
 done
 echo "(rounds/s and ms/round/agent: the first episode, from round 0; steady_r/s: median of the later episodes;"
-echo " exports/agent: median over agents of exports received per round; agent_MB: median peak RSS;"
+echo " exports/agent: median over agents of exports received per round; known: median over agents of the"
+echo " participants an agent's discovery knows at its end; agent_MB: median peak RSS;"
 echo " cpu_s: user+sys of the whole run including discovery; logs in $OUT)"

@@ -111,6 +111,12 @@ enum class Profile { kLocal, kLocalUdp, kLocalShm, kNetwork, kDiscoveryServer };
 // puts within comm_range + export_margin (each agent writes in a DDS partition of its own), so
 // deliveries per round grow with N x neighbours; all: every agent's (N^2 deliveries per round).
 enum class ExportScope { kRadio, kAll };
+// How per-agent traffic (perceptions, exports) is scoped at the DDS level. partition: one topic,
+// a partition per agent; topic: a topic per agent (dds/topics.hpp agent_topic), which a
+// discovery server's topic filter turns into discovery that grows with N x neighbours; auto:
+// topic with the discovery-server profile, partition with the others (whose simple discovery
+// tells every participant of every endpoint either way, and a reader per neighbour costs more).
+enum class ScopeBy { kAuto, kPartition, kTopic };
 
 // DDS-Security with Fast DDS's builtin plugins: every participant authenticates with a certificate
 // of the identity CA (PKI-DH), the signed governance and permissions say what it may publish and
@@ -146,6 +152,7 @@ struct DdsConfig {
                                        // agents at 10 m/s close 100 m in 5 rounds, time to re-match
   uint32_t export_slack = 8;           // subscriptions an agent keeps beyond those it wants before it
                                        // narrows its scope (agent/export_scope.hpp)
+  ScopeBy scope_by = ScopeBy::kAuto;  // effective_scope_by() resolves auto
   SecurityConfig security;             // DDS-Security (authentication, access control, encryption)
 };
 
@@ -218,6 +225,9 @@ std::string to_string(Method m);
 std::string to_string(FeatureSet f);
 std::string to_string(Profile p);
 std::string to_string(ExportScope s);
+std::string to_string(ScopeBy s);
+// True when perceptions and exports go on a topic per agent (dds.scope_by, auto resolved).
+bool per_agent_topics(const DdsConfig& d);
 std::string to_string(PolicyKind p);
 Method parse_method(const std::string& s);  // throws ConfigError naming the allowed values
 

@@ -300,6 +300,8 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
                           {{"radio", ExportScope::kRadio}, {"all", ExportScope::kAll}});
   dds.nonneg("export_margin", cfg.dds.export_margin);
   dds.integer("export_slack", cfg.dds.export_slack, 0, 100000);
+  dds.choice<ScopeBy>("scope_by", cfg.dds.scope_by,
+                      {{"auto", ScopeBy::kAuto}, {"partition", ScopeBy::kPartition}, {"topic", ScopeBy::kTopic}});
   YAML::Node sec_node = dds.raw("security");
   Section sec(sec_node, file, "dds.security");
   SecurityConfig& sc = cfg.dds.security;
@@ -418,6 +420,17 @@ std::string to_string(Profile p) {
   return "?";
 }
 std::string to_string(ExportScope s) { return s == ExportScope::kRadio ? "radio" : "all"; }
+std::string to_string(ScopeBy s) {
+  switch (s) {
+    case ScopeBy::kAuto: return "auto";
+    case ScopeBy::kPartition: return "partition";
+    case ScopeBy::kTopic: return "topic";
+  }
+  return "?";
+}
+bool per_agent_topics(const DdsConfig& d) {
+  return d.scope_by == ScopeBy::kTopic || (d.scope_by == ScopeBy::kAuto && d.profile == Profile::kDiscoveryServer);
+}
 std::string to_string(PolicyKind p) {
   switch (p) {
     case PolicyKind::kLearned: return "learned";
@@ -533,6 +546,7 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "export_scope" << YAML::Value << to_string(c.dds.export_scope);
   e << YAML::Key << "export_margin" << YAML::Value << c.dds.export_margin;
   e << YAML::Key << "export_slack" << YAML::Value << c.dds.export_slack;
+  e << YAML::Key << "scope_by" << YAML::Value << to_string(c.dds.scope_by);
   const SecurityConfig& sc = c.dds.security;
   e << YAML::Key << "security" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "enabled" << YAML::Value << sc.enabled;

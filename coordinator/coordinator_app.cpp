@@ -126,7 +126,8 @@ struct CoordinatorApp::Impl {
       link = std::move(l);
       if (learned() && opt.policy_file.empty()) weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
     } else {
-      auto l = std::make_unique<DdsSwarmLink>(*participant, *control, n(), cfg.coordinator.decision_deadline_ms);
+      auto l = std::make_unique<DdsSwarmLink>(*participant, *control, n(), cfg.coordinator.decision_deadline_ms,
+                                              config::per_agent_topics(cfg.dds));
       if (opt.trace) l->listen_exports(*participant);
       link = std::move(l);
     }

@@ -24,11 +24,12 @@ std::unique_ptr<agent::Policy> make_policy(const config::Config& cfg, uint32_t i
 }
 
 DdsSwarmLink::DdsSwarmLink(dds::Participant& p, dds::Writer<Control>& control, uint32_t num_agents,
-                           double deadline_ms)
+                           double deadline_ms, bool per_agent_topics)
     : control_(control),
       decision_(p, nullptr, [this](Decision&& d) { on_decision(std::move(d)); }),
       num_agents_(num_agents),
-      deadline_ms_(deadline_ms) {
+      deadline_ms_(deadline_ms),
+      per_agent_topics_(per_agent_topics) {
   heard_.assign(num_agents, false);
   if (num_agents > dds::kMaxNeighbours + 1)  // a perception may name every other agent
     throw std::invalid_argument("world: " + std::to_string(num_agents) + " agents; agent processes take at most " +
@@ -36,7 +37,13 @@ DdsSwarmLink::DdsSwarmLink(dds::Participant& p, dds::Writer<Control>& control, u
                                 " (a perception over DDS names at most " + std::to_string(dds::kMaxNeighbours) +
                                 " neighbours, idl/firl.idl)");
   for (uint32_t i = 0; i < num_agents; ++i)
-    perception_.push_back(std::make_unique<dds::Writer<Perception>>(p, dds::perception_partition(i)));
+    perception_.push_back(per_agent_topics
+                              ? std::make_unique<dds::Writer<Perception>>(p, "", dds::agent_topic<Perception>(i))
+                              : std::make_unique<dds::Writer<Perception>>(p, dds::perception_partition(i)));
+}
+
+void DdsSwarmLink::listen_exports(dds::Participant& p) {
+  exports_in_ = std::make_unique<dds::AllAgentsReader<Export>>(p, per_agent_topics_, num_agents_, dds::kAllExports);
 }
 
 void DdsSwarmLink::start_episode(const Control& c) { control_.write(c); }

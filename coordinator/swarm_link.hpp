@@ -41,7 +41,10 @@ class SwarmLink {
 // Real agent processes: perceptions and control out, decisions in.
 class DdsSwarmLink : public SwarmLink {
  public:
-  DdsSwarmLink(dds::Participant& p, dds::Writer<Control>& control, uint32_t num_agents, double deadline_ms);
+  // `per_agent_topics` (config::per_agent_topics): each agent's perceptions (and, for traces,
+  // exports) on a topic of its own, else in a partition of its own.
+  DdsSwarmLink(dds::Participant& p, dds::Writer<Control>& control, uint32_t num_agents, double deadline_ms,
+               bool per_agent_topics = false);
   void start_episode(const Control& c) override;
   std::vector<std::optional<Decision>> round(const std::vector<Perception>& perceptions) override;
   std::string describe() const override { return "processes"; }
@@ -50,14 +53,12 @@ class DdsSwarmLink : public SwarmLink {
   // Decisions that came late (a past round or another coordinator run) or from unknown ids, ignored.
   uint64_t stale() const { return stale_; }
   // Starts listening to exports (only for traces: it costs a delivery per agent and round).
-  void listen_exports(dds::Participant& p) {
-    exports_in_ = std::make_unique<dds::Reader<Export>>(p, nullptr, nullptr, 100000, dds::kAllExports);
-  }
+  void listen_exports(dds::Participant& p);
   std::vector<std::optional<Export>> exports(uint32_t episode, uint32_t round) override;
 
  private:
   dds::Writer<Control>& control_;
-  std::vector<std::unique_ptr<dds::Writer<Perception>>> perception_;  // one per agent, in its partition
+  std::vector<std::unique_ptr<dds::Writer<Perception>>> perception_;  // one per agent, in its partition or topic
   dds::Signal signal_;
   // Decisions arrive on the DDS listener thread and queue here; the round is woken once, when the
   // last agent's decision of the round it waits for has come (not once per decision), or at its
@@ -73,8 +74,9 @@ class DdsSwarmLink : public SwarmLink {
   dds::Reader<Decision> decision_;
   uint32_t num_agents_;
   double deadline_ms_;
+  bool per_agent_topics_;
   uint64_t stale_ = 0;
-  std::unique_ptr<dds::Reader<Export>> exports_in_;
+  std::unique_ptr<dds::AllAgentsReader<Export>> exports_in_;
   std::map<uint32_t, Export> latest_exports_;
 };
 

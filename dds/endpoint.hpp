@@ -16,6 +16,7 @@
 #include <atomic>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -45,10 +46,12 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   using Traits = TopicTraits<M>;
 
   // `partition` (optional): the writer gets a publisher of its own in that DDS partition, so
-  // only readers in the same partition match (e.g. one agent's perceptions).
-  explicit Writer(Participant& p, const std::string& partition = "") : participant_(p) {
+  // only readers in the same partition match (e.g. one agent's perceptions). `topic_name`
+  // (optional): another topic with the type and QoS of Traits::kName (agent_topic()).
+  explicit Writer(Participant& p, const std::string& partition = "", const std::string& topic_name = "")
+      : participant_(p) {
     namespace fdds = eprosima::fastdds::dds;
-    fdds::Topic* topic = p.topic(Traits::kName, new typename Traits::PubSub());
+    fdds::Topic* topic = p.topic(topic_name.empty() ? Traits::kName : topic_name, new typename Traits::PubSub());
     publisher_ = p.publisher();
     if (!partition.empty()) publisher_ = own_publisher_ = p.create_partition_publisher(partition, Traits::kName);
     fdds::DataWriterQos qos;
@@ -105,11 +108,12 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   // `partition` (optional): the reader gets a subscriber of its own in that DDS partition.
   // (Partitions, not content filters, scope per-agent traffic: Fast DDS 2.9's SQL filters need
   // TypeObjects, cost the writer a core at 25 agents, and TypeObjects crash fast-discovery-server.)
+  // `topic_name` (optional): as for the Writer.
   Reader(Participant& p, Signal* signal = nullptr, Callback callback = nullptr, size_t max_queue = 100000,
-         const std::string& partition = "")
+         const std::string& partition = "", const std::string& topic_name = "")
       : participant_(p), signal_(signal), callback_(std::move(callback)), max_queue_(max_queue) {
     namespace fdds = eprosima::fastdds::dds;
-    fdds::Topic* topic = p.topic(Traits::kName, new typename Traits::PubSub());
+    fdds::Topic* topic = p.topic(topic_name.empty() ? Traits::kName : topic_name, new typename Traits::PubSub());
     subscriber_ = p.subscriber();
     if (!partition.empty()) subscriber_ = own_subscriber_ = p.create_partition_subscriber(partition, Traits::kName);
     fdds::DataReaderQos qos;
@@ -207,6 +211,37 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   std::mutex mu_;
   std::deque<M> queue_;
   EndpointCounters counters_;
+};
+
+// Every agent's messages of a per-agent topic (perceptions, exports), for the coordinator's
+// traces and the viewer: one reader in `all_partitions` (a wildcard), or with `per_agent_topics`
+// (dds.scope_by topic) one reader on each agent's topic of a swarm of `num_agents`.
+template <class M>
+class AllAgentsReader {
+ public:
+  using Callback = typename Reader<M>::Callback;
+  AllAgentsReader(Participant& p, bool per_agent_topics, uint32_t num_agents, const std::string& all_partitions,
+                  Callback callback = nullptr, size_t max_queue = 100000) {
+    if (!per_agent_topics) {
+      readers_.push_back(std::make_unique<Reader<M>>(p, nullptr, callback, max_queue, all_partitions));
+      return;
+    }
+    for (uint32_t id = 0; id < num_agents; ++id)
+      readers_.push_back(std::make_unique<Reader<M>>(p, nullptr, callback, max_queue, "", agent_topic<M>(id)));
+  }
+  size_t take(std::vector<M>& out) {
+    size_t n = 0;
+    for (auto& r : readers_) n += r->take(out);
+    return n;
+  }
+  int matched() const {
+    int n = 0;
+    for (const auto& r : readers_) n += r->matched();
+    return n;
+  }
+
+ private:
+  std::vector<std::unique_ptr<Reader<M>>> readers_;
 };
 
 }  // namespace firl::dds

@@ -56,6 +56,17 @@ inline std::string export_partition(uint32_t id) { return "firl/export/" + std::
 inline const char* const kAllExports = "firl/export/*";
 inline const char* const kNoExports = "firl/export/-";  // matches no agent's writer
 
+// dds.scope_by topic: agent `id`'s perceptions and exports on a topic of their own
+// ("firl/perception/3", "firl/export/3") instead of a partition of the shared topic. A Fast DDS
+// discovery server relays a client's endpoints only to the clients with an endpoint on the same
+// topic (partitions do not count), so each agent then discovers the coordinator and the agents
+// its radio reaches, not the whole swarm.
+inline std::string agent_topic(const std::string& topic, uint32_t id) { return topic + "/" + std::to_string(id); }
+template <class M>
+std::string agent_topic(uint32_t id) {
+  return agent_topic(TopicTraits<M>::kName, id);
+}
+
 // All topic names, for tools that subscribe to everything (record, view).
 inline const char* const kAllTopics[] = {"firl/perception", "firl/export", "firl/decision", "firl/graph_step",
                                          "firl/weights",    "firl/control", "firl/status"};

@@ -70,6 +70,9 @@ dds:
   export_scope: radio   # radio: hear only agents within comm_range + export_margin | all
   export_margin: 100    # metres
   export_slack: 8       # subscriptions kept beyond those wanted before the scope narrows
+  scope_by: auto        # per-agent traffic in a partition (partition) or on a topic of its own
+                        # (topic: a discovery server then relays only what an agent shares);
+                        # auto: topic with the discovery-server profile, else partition
 coordinator:
   decision_deadline_ms: 500
   discovery_timeout_s: 30

@@ -153,7 +153,9 @@ class Progress {
 
 // fast-discovery-server's own profile: UDP on `address` only. With `-l ADDRESS` alone the server
 // still opens sockets on every interface (seen here: one bound to the external 192.0.2.2, three
-// to 0.0.0.0); with this file, only on ADDRESS.
+// to 0.0.0.0); with this file, only on ADDRESS. Its receive buffer is 4 MB, as the clients' (the
+// kernel caps it at net.core.rmem_max): with the default 208 KB, 200 clients' start-up burst
+// overflowed it (43 218 datagrams dropped).
 std::string discovery_server_profile(const std::string& address) {
   return "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n"
          "<!-- written by firl launch for fast-discovery-server -x: UDP on " + address + " only -->\n"
@@ -163,6 +165,7 @@ std::string discovery_server_profile(const std::string& address) {
          "      <transport_descriptor>\n"
          "        <transport_id>firl_server_udp</transport_id>\n"
          "        <type>UDPv4</type>\n"
+         "        <receiveBufferSize>4194304</receiveBufferSize>\n"
          "        <interfaceWhiteList><address>" + address + "</address></interfaceWhiteList>\n"
          "      </transport_descriptor>\n"
          "    </transport_descriptors>\n"

@@ -168,7 +168,9 @@ int replay_main(int argc, char** argv) {
       return 1;
     }
 
-    // One writer per (topic, partition); perceptions and exports go to their agent's partition.
+    // One writer per (topic, partition or per-agent topic); perceptions and exports go to their
+    // agent's partition, or (dds.scope_by topic) to their agent's topic.
+    const bool by_topic = config::per_agent_topics(cfg.dds);
     firl::dds::Participant participant(cfg.dds, "firl-replay", "replay");
     std::map<std::pair<uint16_t, std::string>, std::unique_ptr<RawWriter>> writers;
     std::vector<RawWriter*> target(msgs.size(), nullptr);
@@ -180,13 +182,20 @@ int replay_main(int argc, char** argv) {
         ++skipped;
         continue;
       }
-      std::string partition;
-      if (type->partitioned && !type->partition_of(msgs[i].data, msgs[i].size, partition)) {
-        ++skipped;
-        continue;
+      std::string partition, topic;
+      uint32_t agent = 0;
+      if (type->partitioned) {
+        if (!type->agent_of(msgs[i].data, msgs[i].size, agent)) {
+          ++skipped;
+          continue;
+        }
+        if (by_topic)
+          topic = firl::dds::agent_topic(type->topic, agent);
+        else
+          partition = type->partition(agent);
       }
-      auto& w = writers[{ch.id, partition}];
-      if (!w) w = std::make_unique<RawWriter>(participant, *type, partition);
+      auto& w = writers[{ch.id, partition + topic}];
+      if (!w) w = std::make_unique<RawWriter>(participant, *type, partition, topic);
       target[i] = w.get();
     }
     if (skipped != 0) std::fprintf(stderr, "firl replay: skipping %zu messages of unknown topics or encodings\n", skipped);

@@ -24,16 +24,17 @@ TopicType entry() {
   return t;
 }
 
-// A topic published in per-agent partitions, named by the message's agent_id.
+// A topic published per agent, in partitions or on topics named by the message's agent_id.
 template <class M>
 TopicType partitioned_entry(std::string (*partition)(uint32_t), const char* pattern) {
   TopicType t = entry<M>();
   t.partitioned = true;
   t.partition_pattern = pattern;
-  t.partition_of = [partition](const uint8_t* data, size_t size, std::string& out) {
+  t.partition = partition;
+  t.agent_of = [](const uint8_t* data, size_t size, uint32_t& agent) {
     M m;
     if (!decode(data, size, m)) return false;
-    out = partition(m.agent_id);
+    agent = m.agent_id;
     return true;
   };
   return t;
@@ -79,9 +80,10 @@ const TopicType* find_topic_type(const std::string& topic) {
 
 // ---- RawReader ----
 
-RawReader::RawReader(firl::dds::Participant& p, const TopicType& type, const std::string& partition, Callback cb)
+RawReader::RawReader(firl::dds::Participant& p, const TopicType& type, const std::string& partition, Callback cb,
+                     const std::string& topic_name)
     : participant_(p), own_(p.get()->guid().guidPrefix), codec_(type.make()), callback_(std::move(cb)) {
-  fdds::Topic* topic = p.topic(type.topic, type.make());
+  fdds::Topic* topic = p.topic(topic_name.empty() ? type.topic : topic_name, type.make());
   subscriber_ = p.subscriber();
   if (!partition.empty()) subscriber_ = own_subscriber_ = p.create_partition_subscriber(partition, type.topic);
   fdds::DataReaderQos qos;
@@ -134,10 +136,11 @@ void RawReader::on_sample_rejected(fdds::DataReader*, const eprosima::fastrtps::
 
 // ---- RawWriter ----
 
-RawWriter::RawWriter(firl::dds::Participant& p, const TopicType& type, const std::string& partition)
+RawWriter::RawWriter(firl::dds::Participant& p, const TopicType& type, const std::string& partition,
+                     const std::string& topic_name)
     : participant_(p), codec_(type.make()) {
   sample_ = codec_->createData();
-  fdds::Topic* topic = p.topic(type.topic, type.make());
+  fdds::Topic* topic = p.topic(topic_name.empty() ? type.topic : topic_name, type.make());
   publisher_ = p.publisher();
   if (!partition.empty()) publisher_ = own_publisher_ = p.create_partition_publisher(partition, type.topic);
   fdds::DataWriterQos qos;

@@ -27,11 +27,14 @@ struct TopicType {
   std::string topic;      // e.g. "firl/perception"
   std::string type_name;  // e.g. "firl::msg::Perception"
   std::function<eprosima::fastdds::dds::TopicDataType*()> make;  // a new type support (caller owns)
-  // Published in per-agent partitions (perceptions: the receiving agent's, exports: the
-  // sender's): `partition_pattern` names them for metadata, `partition_of` finds a sample's.
+  // Published per agent (perceptions: the receiving agent's, exports: the sender's), in a
+  // partition of its own (`partition`), or with dds.scope_by topic on a topic of its own
+  // (dds::agent_topic): `partition_pattern` names them for metadata, `agent_of` finds a sample's
+  // agent.
   bool partitioned = false;
   std::string partition_pattern;
-  std::function<bool(const uint8_t* data, size_t size, std::string& partition)> partition_of;
+  std::string (*partition)(uint32_t agent) = nullptr;
+  std::function<bool(const uint8_t* data, size_t size, uint32_t& agent)> agent_of;
 };
 
 // Every topic of dds/topics.hpp (kAllTopics order).
@@ -44,14 +47,16 @@ const std::string& firl_idl_text();
 
 // A reader of one topic that hands each sample over as CDR bytes with its source timestamp.
 // QoS: the reader profile named after the topic. `partition`: "" for the default partition,
-// else a subscriber of its own in that partition (wildcards allowed, e.g. "*"). Samples written by
+// else a subscriber of its own in that partition (wildcards allowed, e.g. "*"). `topic_name`:
+// another DDS topic than type.topic of that type (an agent's own, dds::agent_topic). Samples written by
 // the participant's own writers are skipped: a recorder records the swarm, not its own status.
 class RawReader : public eprosima::fastdds::dds::DataReaderListener {
  public:
   // Called on a DDS thread: (CDR bytes, size, source timestamp in ns since the epoch).
   using Callback = std::function<void(const uint8_t*, size_t, uint64_t)>;
 
-  RawReader(firl::dds::Participant& p, const TopicType& type, const std::string& partition, Callback cb);
+  RawReader(firl::dds::Participant& p, const TopicType& type, const std::string& partition, Callback cb,
+            const std::string& topic_name = "");
   ~RawReader() override;
   RawReader(const RawReader&) = delete;
   RawReader& operator=(const RawReader&) = delete;
@@ -81,10 +86,11 @@ class RawReader : public eprosima::fastdds::dds::DataReaderListener {
 };
 
 // A writer of one topic that publishes CDR bytes (as recorded). QoS: the writer profile named
-// after the topic; `partition` as for RawReader (no wildcards).
+// after the topic; `partition` and `topic_name` as for RawReader (no wildcards).
 class RawWriter {
  public:
-  RawWriter(firl::dds::Participant& p, const TopicType& type, const std::string& partition);
+  RawWriter(firl::dds::Participant& p, const TopicType& type, const std::string& partition,
+            const std::string& topic_name = "");
   ~RawWriter();
   RawWriter(const RawWriter&) = delete;
   RawWriter& operator=(const RawWriter&) = delete;

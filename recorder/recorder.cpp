@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <memory>
 #include <set>
 #include <stdexcept>
 
@@ -29,6 +30,25 @@ int writers_before_round_zero(const std::string& topic, uint32_t agents) {
   if (topic == "firl/graph_step" || topic == "firl/control") return 1;
   return 0;
 }
+
+// The readers of one recorded topic: one, or one per agent's topic (dds.scope_by topic).
+class TopicReaders {
+ public:
+  void add(std::unique_ptr<RawReader> r) { readers_.push_back(std::move(r)); }
+  int matched() const {
+    int n = 0;
+    for (const auto& r : readers_) n += r->matched();
+    return n;
+  }
+  uint64_t lost() const {
+    uint64_t n = 0;
+    for (const auto& r : readers_) n += r->lost();
+    return n;
+  }
+
+ private:
+  std::vector<std::unique_ptr<RawReader>> readers_;
+};
 }  // namespace
 
 std::string full_topic_name(const std::string& name) {
@@ -64,6 +84,7 @@ int Recorder::run() {
   using Clock = std::chrono::steady_clock;
   McapWriter writer(opt_.out, opt_.writer);
   firl::dds::Participant participant(opt_.config.dds, "firl-record", "recorder");
+  const bool by_topic = config::per_agent_topics(opt_.config.dds);
 
   // One schema per message type (the whole IDL, as omgidl wants the dependencies too), one
   // channel per topic.
@@ -73,7 +94,8 @@ int Recorder::run() {
     const TopicType* t = find_topic_type(name);
     const uint16_t schema = writer.add_schema(t->type_name, "omgidl", firl_idl_text());
     std::map<std::string, std::string> meta;
-    if (t->partitioned) meta["partition"] = t->partition_pattern;
+    if (t->partitioned && by_topic) meta["topic"] = t->topic + "/<id>";
+    if (t->partitioned && !by_topic) meta["partition"] = t->partition_pattern;
     types.push_back(t);
     channel_of.push_back(writer.add_channel(schema, t->topic, "cdr", meta));
   }
@@ -83,7 +105,7 @@ int Recorder::run() {
   std::set<uint32_t> agents_heard;
   uint64_t coordinator_run = 0;
   // Readers: their callbacks only queue (DDS threads); this thread writes.
-  std::vector<std::unique_ptr<RawReader>> readers;
+  std::vector<TopicReaders> readers;
   for (size_t i = 0; i < types.size(); ++i) {
     const uint16_t channel = channel_of[i];
     const bool is_status = types[i]->topic == "firl/status";
@@ -97,8 +119,17 @@ int Recorder::run() {
       if (status && st.role == Role::kAgent) agents_heard.insert(st.id);
       if (status && st.role == Role::kCoordinator) coordinator_run = st.run;
     };
-    // Perceptions and exports live in one partition per agent: a wildcard subscriber sees them all.
-    readers.push_back(std::make_unique<RawReader>(participant, *types[i], types[i]->partitioned ? "*" : "", queue_sample));
+    // Perceptions and exports live in one partition per agent, where a wildcard subscriber sees
+    // them all, or (dds.scope_by topic) on one topic per agent of the swarm, each read here.
+    TopicReaders& r = readers.emplace_back();
+    if (!types[i]->partitioned)
+      r.add(std::make_unique<RawReader>(participant, *types[i], "", queue_sample));
+    else if (!by_topic)
+      r.add(std::make_unique<RawReader>(participant, *types[i], "*", queue_sample));
+    else
+      for (uint32_t id = 0; id < opt_.config.world.num_agents(); ++id)
+        r.add(std::make_unique<RawReader>(participant, *types[i], "", queue_sample,
+                                          firl::dds::agent_topic(types[i]->topic, id)));
   }
   if (!opt_.quiet) {
     std::fprintf(stderr, "firl record: recording %zu topics on domain %u into %s\n", types.size(),
@@ -128,7 +159,7 @@ int Recorder::run() {
   auto report_matched = [&] {
     std::string line = "firl record: matched writers:";
     for (size_t i = 0; i < types.size(); ++i)
-      line += " " + types[i]->topic.substr(5) + "=" + std::to_string(readers[i]->matched());
+      line += " " + types[i]->topic.substr(5) + "=" + std::to_string(readers[i].matched());
     if (line == matched_line) return;
     matched_line = line;
     if (!opt_.quiet) {
@@ -161,7 +192,7 @@ int Recorder::run() {
   auto announce = [&](Clock::time_point now) {
     std::string waiting;
     for (size_t i = 0; i < types.size(); ++i) {
-      const int want = writers_before_round_zero(types[i]->topic, agents), have = readers[i]->matched();
+      const int want = writers_before_round_zero(types[i]->topic, agents), have = readers[i].matched();
       if (have < want)
         waiting += " " + types[i]->topic.substr(5) + " " + std::to_string(have) + "/" + std::to_string(want);
     }
@@ -210,7 +241,7 @@ int Recorder::run() {
 
   // Teardown: lost counts, readers first (no more callbacks), then the rest of the queue.
   std::vector<uint64_t> lost(types.size(), 0);
-  for (size_t i = 0; i < types.size(); ++i) lost[i] = readers[i]->lost();
+  for (size_t i = 0; i < types.size(); ++i) lost[i] = readers[i].lost();
   readers.clear();
   drain();
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();

@@ -144,31 +144,34 @@ grant() {  # grant NAME RULES...
   printf '    <default>DENY</default>\n  </grant>\n'
 }
 # Agents write exports in their own partition (firl/export/<id>) and read any agent's (the
-# radio decides whose); they read perceptions of their own partition (firl/agent/<id>). The
+# radio decides whose); they read perceptions of their own partition (firl/agent/<id>). With
+# dds.scope_by topic the same on topics of their own: firl/export/<id>, firl/perception/<id>. The
 # identity `agent` (--id auto: the id is known only after joining) has the patterns instead.
-agent_grant() {  # agent_grant NAME EXPORT_PARTITION PERCEPTION_PARTITION
-  grant "$1" "$(allow publish "" decision status)" "$(allow publish "$2" export)" \
-    "$(allow subscribe "" control weights)" "$(allow subscribe 'firl/export/*' export)" \
-    "$(allow subscribe "$3" perception)"
+agent_grant() {  # agent_grant NAME ID (ID: the agent's id, or '*')
+  grant "$1" "$(allow publish "" decision status "export/$2")" "$(allow publish "firl/export/$2" export)" \
+    "$(allow subscribe "" control weights 'export/*' "perception/$2")" "$(allow subscribe 'firl/export/*' export)" \
+    "$(allow subscribe "firl/agent/$2" perception)"
 }
-# Recorder and viewer read everything, the partitioned topics through any partition; the
-# recorder also publishes its status (whether it has matched every writer: --wait-recorder).
+# Recorder and viewer read everything, the partitioned topics through any partition (and the
+# per-agent topics of dds.scope_by topic); the recorder also publishes its status (whether it
+# has matched every writer: --wait-recorder).
 reader_grant() {  # reader_grant NAME [EXTRA_RULE]
-  grant "$1" "$(allow subscribe "" control decision graph_step weights status)" \
+  grant "$1" "$(allow subscribe "" control decision graph_step weights status 'perception/*' 'export/*')" \
     "$(allow subscribe '*' perception export)" ${2:+"$2"}
 }
 # Every grant goes to its identity's own permissions document (what that process presents in
 # the authentication handshake: one grant, not the whole swarm's) and to permissions.xml (all).
 mkdir -p "$work/grants"
 {
-  grant coordinator "$(allow publish "" control graph_step status)" "$(allow publish 'firl/agent/*' perception)" \
-    "$(allow subscribe "" status decision weights)" "$(allow subscribe 'firl/export/*' export)" \
+  grant coordinator "$(allow publish "" control graph_step status 'perception/*')" \
+    "$(allow publish 'firl/agent/*' perception)" \
+    "$(allow subscribe "" status decision weights 'export/*')" "$(allow subscribe 'firl/export/*' export)" \
     > "$work/grants/coordinator"
   grant learner "$(allow publish "" weights status)" "$(allow subscribe "" graph_step control)" > "$work/grants/learner"
   reader_grant recorder "$(allow publish "" status)" > "$work/grants/recorder"
   reader_grant viewer > "$work/grants/viewer"
-  agent_grant agent 'firl/export/*' 'firl/agent/*' > "$work/grants/agent"
-  for ((i = 0; i < n; ++i)); do agent_grant "agent-$i" "firl/export/$i" "firl/agent/$i" > "$work/grants/agent-$i"; done
+  agent_grant agent '*' > "$work/grants/agent"
+  for ((i = 0; i < n; ++i)); do agent_grant "agent-$i" "$i" > "$work/grants/agent-$i"; done
 }
 permissions_doc() {  # permissions_doc GRANT_FILE...: a permissions document of these grants
   cat <<'XML'

@@ -56,16 +56,17 @@ int view_main(int argc, char** argv) {
     ViewState state(cfg);
 
     dds::Participant participant(cfg.dds, "firl-view", "viewer");
-    // Exports too: one partition per sending agent.
-    dds::Reader<Export> exports(participant, nullptr, [&](Export&& m) { state.on_export(m); }, 100000,
-                                dds::kAllExports);
+    // Exports and perceptions: one partition (or topic, dds.scope_by) per agent.
+    const bool by_topic = config::per_agent_topics(cfg.dds);
+    const uint32_t n = cfg.world.num_agents();
+    dds::AllAgentsReader<Export> exports(participant, by_topic, n, dds::kAllExports,
+                                         [&](Export&& m) { state.on_export(m); });
     dds::Reader<Decision> decisions(participant, nullptr, [&](Decision&& m) { state.on_decision(m); });
     dds::Reader<GraphStep> graph(participant, nullptr, [&](GraphStep&& m) { state.on_graph_step(m); });
     dds::Reader<Control> control(participant, nullptr, [&](Control&& m) { state.on_control(m); });
     dds::Reader<Status> status(participant, nullptr, [&](Status&& m) { state.on_status(m); });
-    // Perceptions are published in one partition per agent; a wildcard partition matches them all.
-    dds::Reader<Perception> perceptions(participant, nullptr, [&](Perception&& m) { state.on_perception(m); }, 100000,
-                                        "firl/agent/*");
+    dds::AllAgentsReader<Perception> perceptions(participant, by_topic, n, "firl/agent/*",
+                                                 [&](Perception&& m) { state.on_perception(m); });
 
     ViewServer server(state);
     const int bound = server.bind(bind_addr, port);

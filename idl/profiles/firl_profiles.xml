@@ -29,10 +29,14 @@
           <address>127.0.0.1</address>
         </interfaceWhiteList>
       </transport_descriptor>
-      <!-- network: the interface list is replaced by the config's dds.interfaces at start -->
+      <!-- network and discovery-server: the interface list is replaced by the config's
+           dds.interfaces at start. 4 MB receive buffers as above: with the default, N = 200
+           clients of a discovery server on one host dropped 11 189 datagrams at the coordinator
+           and 43 218 at the server in their start-up burst. -->
       <transport_descriptor>
         <transport_id>firl_udp_network</transport_id>
         <type>UDPv4</type>
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
 
@@ -155,7 +159,8 @@
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4096</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>1</max_instances><max_samples_per_instance>16384</max_samples_per_instance></resourceLimitsQos></topic>
     </data_reader>
     <!-- Exports: each agent writes in a partition of its own, and readers move between partitions
-         as the radio's reach changes. Best-effort: on long runs a reliable export stream meets a
+         as the radio's reach changes (dds.scope_by topic: on a topic of its own, firl/export/<id>,
+         with a reader per agent in reach; the profile is this one, named after the base topic). Best-effort: on long runs a reliable export stream meets a
          Fast DDS 2.9 defect (a writer stops counting one reader's acknowledgements and sends it
          ever longer GAPs; bench/README.md). The agent re-sends its export until its next round
          instead (agent/agent_node.cpp, kExportResendMs), which also reaches a reader that matched

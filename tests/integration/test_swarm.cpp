@@ -12,6 +12,11 @@
 //       run (domain 106), where every agent hears all 16.
 //   (f) more agents than a perception over DDS can name (1 056): the coordinator refuses at start
 //       (domain 107), naming the limit.
+//   (g) dds.scope_by topic (auto with the discovery-server profile: firl launch and its server,
+//       domain 108): the run equals the in-process one again, each agent hears only its radio's
+//       exports, and discovers only the participants it shares a topic with (the server relays
+//       nothing else): a corner agent knows a handful, where with partitions (e) every agent knows
+//       all 16 others and the coordinator.
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -77,6 +82,20 @@ std::vector<double> exports_heard(const std::string& dir, uint32_t n) {
     const size_t at = log.find("exports heard ");
     EXPECT_NE(at, std::string::npos) << "agent " << i << " log has no exports figure:\n" << log;
     if (at != std::string::npos) out.push_back(std::stod(log.substr(at + 14)));
+  }
+  return out;
+}
+
+// The "N participants known" figure of every agent log in `dir` (at its exit).
+std::vector<int> participants_known(const std::string& dir, uint32_t n) {
+  std::vector<int> out;
+  const std::regex known("([0-9]+) participants known\\s*$");
+  for (uint32_t i = 0; i < n; ++i) {
+    const std::string log = slurp(dir + "/agent_" + std::to_string(i) + ".log");
+    std::smatch m;
+    const bool found = std::regex_search(log, m, known);
+    EXPECT_TRUE(found) << "agent " << i << " log ends without its participants figure:\n" << log;
+    out.push_back(found ? std::stoi(m[1]) : -1);
   }
   return out;
 }
@@ -264,6 +283,8 @@ TEST(Swarm, ScopedExportsReachOnlyTheRadio) {
 
   const std::vector<double> radio = run_scoped(cfg, "radio", "105", dir, 16);
   const std::vector<double> all = run_scoped(cfg, "all", "106", dir, 16);
+  // Partitions scope data, not discovery: every agent knows the whole swarm and the coordinator.
+  for (int known : participants_known(dir + "/radio", 16)) EXPECT_GE(known, 16);
   ASSERT_EQ(radio.size(), 16u);
   ASSERT_EQ(all.size(), 16u);
   // Scoped: at most the 8 lattice neighbours (random walks of <= 400 m over 40 rounds can bring
@@ -281,4 +302,36 @@ TEST(Swarm, ScopedExportsReachOnlyTheRadio) {
   // Scoping loses nothing: the same trajectory in-process, scoped and unscoped.
   expect_same_steps(dir + "/inproc/steps.csv", dir + "/radio/steps.csv", 40);
   expect_same_steps(dir + "/inproc/steps.csv", dir + "/all/steps.csv", 40);
+}
+
+TEST(Swarm, TopicScopedDiscoveryThroughAServer) {
+  const std::string dir = run_dir("swarm_scope_topic");
+  const std::string base = config("swarm16_scope.yaml");
+  launch::Child inproc({bin("firl-coordinator"), "--config", base, "--mode", "eval", "--inproc", "--out", dir + "/inproc"},
+                       {{"FIRL_DOMAIN", "108"}}, dir + "/coordinator_inproc.log");
+  ASSERT_TRUE(inproc.wait(60s)) << slurp(dir + "/coordinator_inproc.log");
+  ASSERT_EQ(inproc.status(), 0);
+
+  const std::string cfg = dir + "/topic.yaml";
+  std::ofstream(cfg) << slurp(base)
+                     << "dds: {profile: discovery-server, server: \"127.0.0.1:12108\", interfaces: [127.0.0.1]}\n"
+                        "launch: {mode: eval, agents: processes, discovery_server: true, max_restarts: 0, out: "
+                     << dir << "/run}\n";
+  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "108"}}, dir + "/firl.log");
+  ASSERT_TRUE(firl.wait(180s)) << slurp(dir + "/firl.log");
+  ASSERT_EQ(firl.status(), 0) << slurp(dir + "/firl.log");
+  const std::string logs = dir + "/run/logs";
+  EXPECT_NE(slurp(logs + "/agent_5.log").find("(scope radio by topic,"), std::string::npos) << slurp(logs + "/agent_5.log");
+  const std::vector<double> heard = exports_heard(logs, 16);
+  for (size_t i = 0; i < heard.size(); ++i) EXPECT_LE(heard[i], 9.0) << "agent " << i;
+  // A corner agent shares topics with the coordinator and its 3 (now and then 4 or 5)
+  // neighbours, plus the server; the interior ones with at most 8 lattice neighbours and a few.
+  const std::vector<int> known = participants_known(logs, 16);
+  ASSERT_EQ(known.size(), 16u);
+  for (uint32_t corner : {0u, 3u, 12u, 15u}) EXPECT_LE(known[corner], 8) << "corner agent " << corner;
+  for (uint32_t i = 0; i < 16; ++i) EXPECT_LT(known[i], 16) << "agent " << i << " knows (nearly) the whole swarm";
+  std::printf("participants known per agent (topic scope, through the server):");
+  for (int k : known) std::printf(" %d", k);
+  std::printf("\n");
+  expect_same_steps(dir + "/inproc/steps.csv", dir + "/run/steps.csv", 40);
 }

@@ -75,6 +75,8 @@ TEST(Config, BadValuesAreRejectedWithWhatIsAllowed) {
             std::string::npos);
   EXPECT_NE(error_of("dds:\n  export_margin: -1\n").find("key 'export_margin'"), std::string::npos);
   EXPECT_NE(error_of("dds:\n  export_slack: -2\n").find("key 'export_slack'"), std::string::npos);
+  EXPECT_NE(error_of("dds:\n  scope_by: cell\n").find("t.yaml:2: key 'scope_by': expected one of auto|partition|topic, got 'cell'"),
+            std::string::npos);
   std::string e = error_of("learner:\n  blas_kernels: Has well\n");
   EXPECT_NE(e.find("t.yaml:2: key 'blas_kernels': expected auto, openblas or an OpenBLAS core name"), std::string::npos)
       << e;
@@ -139,6 +141,8 @@ TEST(Config, YamlRoundTripKeepsEveryValue) {
   EXPECT_EQ(load_string(to_yaml(load_string("dds: {export_scope: all, export_margin: 40}\n"))).dds.export_margin, 40.0);
   EXPECT_EQ(d.dds.export_slack, 8u);
   EXPECT_EQ(load_string(to_yaml(load_string("dds: {export_slack: 2}\n"))).dds.export_slack, 2u);
+  EXPECT_EQ(d.dds.scope_by, ScopeBy::kAuto);
+  EXPECT_EQ(load_string(to_yaml(load_string("dds: {scope_by: topic}\n"))).dds.scope_by, ScopeBy::kTopic);
   EXPECT_EQ(d.learner.blas_kernels, "auto");
   EXPECT_EQ(d.learner.blas_threads, 2u);
   EXPECT_EQ(d.learner.blas_thread_timeout, 4u);
@@ -222,4 +226,14 @@ TEST(ScaleSwarm, AgentCountsWithoutANearSquareLatticeAreNamed) {
   EXPECT_THROW(scale_swarm(c, 0), ConfigError);
   scale_swarm(c, 36);
   EXPECT_EQ(c.world.lattice_rows, 6u);
+}
+
+// dds.scope_by auto: a topic per agent with the discovery-server profile (its server relays
+// endpoints by topic), partitions with the others; partition and topic hold for every profile.
+TEST(Config, ScopeByAutoFollowsTheProfile) {
+  EXPECT_FALSE(per_agent_topics(load_string("").dds));
+  EXPECT_FALSE(per_agent_topics(load_string("dds: {profile: local-shm}\n").dds));
+  EXPECT_TRUE(per_agent_topics(load_string("dds: {profile: discovery-server}\n").dds));
+  EXPECT_FALSE(per_agent_topics(load_string("dds: {profile: discovery-server, scope_by: partition}\n").dds));
+  EXPECT_TRUE(per_agent_topics(load_string("dds: {scope_by: topic}\n").dds));
 }
