@@ -16,7 +16,7 @@
 //       domain 108): the run equals the in-process one again, each agent hears only its radio's
 //       exports, and discovers only the participants it shares a topic with (the server relays
 //       nothing else): a corner agent knows a handful, where with partitions (e) every agent knows
-//       all 16 others and the coordinator.
+//       the 15 other agents and the coordinator.
 #include <gtest/gtest.h>
 
 #include <signal.h>
