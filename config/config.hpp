@@ -152,7 +152,7 @@ struct DdsConfig {
                                        // agents at 10 m/s close 100 m in 5 rounds, time to re-match
   uint32_t export_slack = 8;           // subscriptions an agent keeps beyond those it wants before it
                                        // narrows its scope (agent/export_scope.hpp)
-  ScopeBy scope_by = ScopeBy::kAuto;  // effective_scope_by() resolves auto
+  ScopeBy scope_by = ScopeBy::kAuto;   // per_agent_topics() resolves auto
   SecurityConfig security;             // DDS-Security (authentication, access control, encryption)
 };
 

@@ -234,11 +234,6 @@ class AllAgentsReader {
     for (auto& r : readers_) n += r->take(out);
     return n;
   }
-  int matched() const {
-    int n = 0;
-    for (const auto& r : readers_) n += r->matched();
-    return n;
-  }
 
  private:
   std::vector<std::unique_ptr<Reader<M>>> readers_;

@@ -1,7 +1,9 @@
 // The decentralised runtime and the in-process one are the same computation: 25 firl-agent
 // processes over DDS and the same agents' code inside the coordinator give identical
 // trajectories, step by step — positions, sensing, the field (source, d, θ), actions, rewards —
-// for the same seed and a fixed policy, over 25 rounds.
+// for the same seed and a fixed policy, over 25 rounds. Once with a partition per agent
+// (dds.scope_by partition, domain 123) and once with a topic per agent (topic, domain 125: the
+// agents' per-neighbour export readers and the coordinator's per-agent trace readers).
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -22,12 +24,19 @@ std::vector<std::string> lines(const std::string& path) {
 }
 }  // namespace
 
-TEST(TraceEquivalence, ProcessesAndInProcessGiveIdenticalTrajectories) {
-  const std::string dir = run_dir("trace_equivalence");
+struct Scoping {
+  const char* scope_by;
+  const char* domain;
+};
+class TraceEquivalence : public ::testing::TestWithParam<Scoping> {};
+
+TEST_P(TraceEquivalence, ProcessesAndInProcessGiveIdenticalTrajectories) {
+  const std::string dir = run_dir(std::string("trace_equivalence_") + GetParam().scope_by);
   const std::string cfg = dir + "/swarm.yaml";
   std::ofstream(cfg) << "seed: 7\nepisode: {rounds: 25, episodes: 1}\nagent: {policy: field-following, export_deadline_ms: 2000}\n"
-                        "coordinator: {discovery_timeout_s: 60, decision_deadline_ms: 5000}\n";
-  const std::map<std::string, std::string> env = {{"FIRL_DOMAIN", "123"}};
+                        "coordinator: {discovery_timeout_s: 60, decision_deadline_ms: 5000}\n"
+                        "dds: {scope_by: " << GetParam().scope_by << "}\n";
+  const std::map<std::string, std::string> env = {{"FIRL_DOMAIN", GetParam().domain}};
   {
     std::vector<std::unique_ptr<launch::Child>> agents;
     for (int i = 0; i < 25; ++i)
@@ -54,6 +63,13 @@ TEST(TraceEquivalence, ProcessesAndInProcessGiveIdenticalTrajectories) {
     if (i > 0 && a[i].find(",,,") == std::string::npos) ++with_field;
   }
   EXPECT_EQ(with_field, 625u);  // every agent's export was heard in every round
+  // The agents ran with the scoping asked for.
+  EXPECT_NE(slurp(dir + "/agent_0.log").find(std::string(" by ") + GetParam().scope_by + ","), std::string::npos)
+      << slurp(dir + "/agent_0.log");
   // Held decisions would make the runs agree trivially: none were missing.
   EXPECT_EQ(slurp(dir + "/processes/steps.csv").find(",1,0\n"), std::string::npos);
 }
+
+INSTANTIATE_TEST_SUITE_P(Scoping, TraceEquivalence,
+                         ::testing::Values(Scoping{"partition", "123"}, Scoping{"topic", "125"}),
+                         [](const ::testing::TestParamInfo<Scoping>& i) { return std::string(i.param.scope_by); });
