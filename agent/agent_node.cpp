@@ -467,8 +467,23 @@ struct AgentNode::Impl {
     return out;
   }
 
+  // Writes this agent's export. A neighbour that died holding its reader's shared-memory lock
+  // makes Fast DDS's data-sharing notify throw (boost: "Interprocess mutex timeout when
+  // locking") until its lease expires and it is unmatched: that costs this export (best-effort,
+  // re-sent), not the agent, which the throw would end.
+  uint64_t export_write_failures = 0;
+  void write_export(const Export& e) {
+    try {
+      export_out->write(e);
+    } catch (const std::exception& ex) {
+      if (export_write_failures++ % 100 == 0)
+        log("export of round " + std::to_string(e.episode) + "/" + std::to_string(e.round) + " not written (" +
+            ex.what() + "; " + std::to_string(export_write_failures) + " so far)");
+    }
+  }
+
   void publish_export(Export&& e) {
-    export_out->write(e);
+    write_export(e);
     if (opt.asynchronous) return;  // a free-running agent writes a fresh one every tick anyway
     own_export = std::move(e);
     resend_interval_ms = resend.first_ms();
@@ -481,7 +496,7 @@ struct AgentNode::Impl {
   // Re-sends this round's export when its interval has passed (then waits twice as long).
   void resend_export_if_due() {
     if (!own_export || Clock::now() < resend_at) return;
-    export_out->write(*own_export);
+    write_export(*own_export);
     ++exports_resent;
     resend_interval_ms = ExportResend::next_ms(resend_interval_ms);
     resend_at = Clock::now() + std::chrono::milliseconds(resend_interval_ms);
