@@ -60,13 +60,10 @@ run_one() {  # n mode profile scope
   rows=$(awk -v n="$n" 'BEGIN {r = int(sqrt(n)); while (n % r) r--; print r}'); cols=$(( n / rows ))
   domain=$((domain + 1))
   local dir="$OUT/n${n}_${mode}_${profile}_${scope}"; mkdir -p "$dir"
-  local label="$scope" by="$SCOPE_BY"  # the scope as shown: radio/topic, all/partition, ...
-  [[ $by == auto ]] && { [[ $profile == discovery-server ]] && by=topic || by=partition; }
-  [[ $mode == processes ]] && label="$scope/$by"
-  local dds="{export_scope: $scope, scope_by: $SCOPE_BY, profile: $profile}"
+  local dds="export_scope: $scope, scope_by: $SCOPE_BY, profile: $profile"
   local server=""
   if [[ $profile == discovery-server ]]; then  # firl launch starts the server (held to 127.0.0.1)
-    dds="{export_scope: $scope, scope_by: $SCOPE_BY, profile: discovery-server, server: \"127.0.0.1:$(( 12000 + domain ))\", interfaces: [127.0.0.1]}"
+    dds+=", server: \"127.0.0.1:$(( 12000 + domain ))\", interfaces: [127.0.0.1]"
     server=", discovery_server: true"
   fi
   cat > "$dir/swarm.yaml" <<YAML
@@ -74,13 +71,16 @@ world: {lattice_rows: $rows, lattice_cols: $cols}
 episode: {rounds: $ROUNDS, episodes: $EPISODES}
 agent: {policy: $POLICY, export_deadline_ms: 5000}
 coordinator: {discovery_timeout_s: $DISC, decision_deadline_ms: 10000}
-dds: $dds
+dds: {$dds}
 launch: {mode: eval, agents: $mode, out: $dir/run, max_restarts: 0$server}
 YAML
   local ok=1
   FIRL_DOMAIN=$domain /usr/bin/time -f "%U %S" -o "$dir/time" "$BIN/firl" launch "$dir/swarm.yaml" > "$dir/launch.log" 2>&1 || ok=0
   local cpu; cpu=$(tail -1 "$dir/time" 2>/dev/null | awk '{printf "%.1f", $1 + $2}' || echo -)
   local disc; disc=$(grep -ho "present after [0-9.]*" "$dir/run/logs/coordinator.log" 2>/dev/null | awk '{printf "%.2f", $3}' || true)
+  local label="$scope" by  # the scope as shown: radio/topic, all/partition (as the agents report it)
+  by=$(grep -hom1 "(scope [a-z]* by [a-z]*" "$dir"/run/logs/agent_*.log 2>/dev/null | head -1 | awk '{print $4}' || true)
+  [[ $mode == processes ]] && label="$scope/${by:-$SCOPE_BY}"
   if [[ $ok == 0 || ! -s "$dir/run/episodes.csv" ]]; then
     printf "$FMT   failed: %s\n" "$n" "$mode" "$profile" "$label" "${disc:-none}" - - - - - - "$cpu" \
       "$(tail -1 "$dir/run/logs/coordinator.log" 2>/dev/null | cut -c1-90)"
