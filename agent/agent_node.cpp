@@ -13,7 +13,7 @@
 #include <set>
 
 #include "agent/agent_core.hpp"
-#include "agent/export_resend.hpp"
+#include "agent/resend_schedule.hpp"
 #include "agent/export_scope.hpp"
 #include "agent/field_following.hpp"
 #include "agent/firl_program.hpp"
@@ -33,7 +33,7 @@ constexpr int kStallNoticeS = 5;
 // its discovery knows. Seconds.
 constexpr int kLinkNoticeS = 15;
 
-// Exports are best-effort; when an agent re-sends its export: agent/export_resend.hpp.
+// Exports are best-effort; when an agent re-sends its export: agent/resend_schedule.hpp.
 
 namespace {
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -70,11 +70,11 @@ struct AgentNode::Impl {
   std::unique_ptr<dds::Writer<Status>> status_out;
   std::unique_ptr<AgentCore> core;
 
-  // This round's export, re-sent until the next round (agent/export_resend.hpp).
+  // This round's export, re-sent until the next round (agent/resend_schedule.hpp).
   std::optional<Export> own_export;
   Clock::time_point resend_at = Clock::time_point::max();
-  int resend_interval_ms = ExportResend::kMinMs;
-  ExportResend resend;
+  int resend_interval_ms = ResendSchedule::kMinMs;
+  ResendSchedule resend;
   uint64_t exports_resent = 0;
 
   bool episode_started = false;
@@ -174,6 +174,28 @@ struct AgentNode::Impl {
     uint64_t n = exports_of_dropped;
     for (const auto& [u, r] : export_readers) n += r->counters().messages.load();
     return n;
+  }
+
+  // The round this agent took last and, once it has decided it, the decision. Perceptions and
+  // decisions are best-effort: the coordinator sends a round's perception again to an agent whose
+  // decision has not come (coordinator/swarm_link.cpp). A copy of a decided round is answered with
+  // the same decision again; one of the round in progress is dropped (its decision is coming).
+  struct RoundKey {
+    uint64_t run = 0;
+    uint32_t episode = 0, round = 0;
+    bool of(const Perception& p) const { return p.run == run && p.episode == episode && p.round == round; }
+  };
+  std::optional<RoundKey> taken;
+  std::optional<Decision> decided;  // of `taken`
+  uint64_t decisions_resent = 0;
+  // True when `p` is a copy of the round taken last (answered, if decided, with its decision).
+  bool answer_copy(const Perception& p) {
+    if (!taken || !taken->of(p)) return false;
+    if (decided) {
+      decision_out->write(*decided);
+      ++decisions_resent;
+    }
+    return true;
   }
 
   uint32_t weights_rejected = 0;
@@ -397,6 +419,7 @@ struct AgentNode::Impl {
       if (p.agent_id != id || retired.count(p.run)) continue;
       last_perception = Clock::now();
       told_waiting = false;
+      if (answer_copy(p)) continue;
       if (!pending || supersedes(p.run, p.episode, p.round, pending->run, pending->episode, pending->round))
         pending = std::move(p);
     }
@@ -498,7 +521,7 @@ struct AgentNode::Impl {
     if (!own_export || Clock::now() < resend_at) return;
     write_export(*own_export);
     ++exports_resent;
-    resend_interval_ms = ExportResend::next_ms(resend_interval_ms);
+    resend_interval_ms = resend.next_ms(resend_interval_ms);
     resend_at = Clock::now() + std::chrono::milliseconds(resend_interval_ms);
   }
 
@@ -510,6 +533,8 @@ struct AgentNode::Impl {
       log(std::string("perception rejected: ") + ex.what());
       return;
     }
+    taken = RoundKey{p.run, p.episode, p.round};
+    decided.reset();
     scope_exports(p);
     ++rounds_run;
     resend.round_started(p.episode, p.round, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
@@ -583,8 +608,8 @@ struct AgentNode::Impl {
         log("deciding with policy version " + std::to_string(core->policy().version()) + " < " +
             std::to_string(p.min_policy_version) + " asked for");
     }
-    Decision d = core->decide(round_exports(p, missing));
-    decision_out->write(d);
+    decided = core->decide(round_exports(p, missing));
+    decision_out->write(*decided);
   }
 
   int run() {
@@ -635,11 +660,12 @@ struct AgentNode::Impl {
     char heard[256];
     std::snprintf(heard, sizeof heard,
                   "; exports heard %.2f per round over %llu rounds (scope %s by %s, %llu changes, %llu re-sent); "
-                  "%d participants known",
+                  "%llu decisions re-sent; %d participants known",
                   rounds_run ? double(exports_heard()) / double(rounds_run) : 0.0,
                   static_cast<unsigned long long>(rounds_run), config::to_string(cfg.dds.export_scope).c_str(),
                   by_topic() ? "topic" : "partition", static_cast<unsigned long long>(scope_changes),
-                  static_cast<unsigned long long>(exports_resent), participant->remote_participants());
+                  static_cast<unsigned long long>(exports_resent), static_cast<unsigned long long>(decisions_resent),
+                  participant->remote_participants());
     log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + "; peak RSS " +
         std::to_string(ru.ru_maxrss / 1024) + " MB" + heard);
     return 0;

@@ -544,6 +544,7 @@ struct CoordinatorApp::Impl {
       // learner's answer to a graph step; the rest is the world and the outputs.
       double swarm_s = 0, push_s = 0, learner_s = 0;
       uint32_t ordinary = 0, pushed = 0, version_before = min_version;
+      const uint64_t resent_before = link->perceptions_resent();
       uint32_t r = 0;
       for (; r < rounds && !stopping && !replay_from; ++r) {
         // Perceive
@@ -674,13 +675,14 @@ struct CoordinatorApp::Impl {
         episodes_csv.commit();
       }
       if (steps > 0) {
-        char line[300];
+        char line[360];
         std::snprintf(line, sizeof line,
                       "episode %u: %u rounds in %.2f s; a round: agents %.2f ms, waiting for the learner %.2f ms, "
-                      "world %.2f ms; %u rounds waited for new weights, %.1f ms each",
+                      "world %.2f ms; %u rounds waited for new weights, %.1f ms each; %llu perceptions re-sent",
                       ep, steps, wall, ordinary ? 1e3 * swarm_s / ordinary : 0.0, 1e3 * learner_s / steps,
                       1e3 * std::max(0.0, wall - swarm_s - push_s - learner_s) / steps, pushed,
-                      pushed ? 1e3 * push_s / pushed : 0.0);
+                      pushed ? 1e3 * push_s / pushed : 0.0,
+                      static_cast<unsigned long long>(link->perceptions_resent() - resent_before));
         log(line);
       }
       if (!opt.quiet) {

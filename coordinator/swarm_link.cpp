@@ -1,5 +1,6 @@
 #include "coordinator/swarm_link.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 #include <string>
@@ -7,6 +8,7 @@
 
 #include "agent/field_following.hpp"
 #include "agent/learned_policy.hpp"
+#include "agent/resend_schedule.hpp"
 
 namespace firl::coordinator {
 
@@ -71,6 +73,7 @@ void DdsSwarmLink::on_decision(Decision&& d) {
         d.round == await_round_ && !heard_[d.agent_id]) {
       heard_[d.agent_id] = true;
       wake = ++heard_count_ == num_agents_;
+      if (heard_count_ == (num_agents_ + 1) / 2) half_heard_ = std::chrono::steady_clock::now();
     }
     inbox_.push_back(std::move(d));
   }
@@ -88,12 +91,18 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
     inbox_.clear();
     heard_.assign(num_agents_, false);
     heard_count_ = 0;
+    half_heard_ = {};
     await_run_ = run;
     await_episode_ = episode;
     await_round_ = round;
     awaiting_ = true;
   }
   for (const auto& p : perceptions) perception_.at(p.agent_id)->write(p);
+  const auto started = std::chrono::steady_clock::now();
+  // The first repair comes by a quarter of the decision deadline at the latest, so that a lost
+  // perception is sent again at least twice before its agent's position is held.
+  int repair_ms = std::min(repair_.first_ms(), std::max(10, static_cast<int>(deadline_ms_ / 4)));
+  auto repair_at = started + std::chrono::milliseconds(repair_ms);
   std::vector<std::optional<Decision>> out(num_agents_);
   uint32_t have = 0;
   // Deterministic training: an agent may wait kDeterministicWaitS for its neighbours' exports and
@@ -117,7 +126,20 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
       if (!out[d.agent_id]) ++have;
       out[d.agent_id] = std::move(d);
     }
-    if (have >= num_agents_ || !signal_.wait_until(deadline)) break;
+    if (have >= num_agents_) break;
+    if (signal_.wait_until(std::min(deadline, repair_at))) continue;
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= deadline) break;
+    if (now < repair_at) continue;
+    // Perceptions are best-effort: send this round's again to each agent not heard from. One
+    // lost (or its decision lost) is repaired; one that is waiting for its neighbours drops it.
+    for (const auto& p : perceptions)
+      if (p.agent_id < num_agents_ && !out[p.agent_id]) {
+        perception_[p.agent_id]->write(p);
+        ++resent_;
+      }
+    repair_ms = repair_.next_ms(repair_ms);
+    repair_at = now + std::chrono::milliseconds(repair_ms);
   }
   if (have < num_agents_) {  // last look at what arrived while timing out
     take();
@@ -128,6 +150,7 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
   {
     std::lock_guard<std::mutex> lk(inbox_mu_);
     awaiting_ = false;
+    if (half_heard_ > started) repair_.add(std::chrono::duration<double, std::milli>(half_heard_ - started).count());
   }
   return out;
 }

@@ -3,6 +3,7 @@
 // exchange. For the same seed and policy both give the same trajectory.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "agent/exchange.hpp"
+#include "agent/resend_schedule.hpp"
 #include "config/config.hpp"
 #include "dds/endpoint.hpp"
 #include "policy/qnet_eigen.hpp"
@@ -36,6 +38,8 @@ class SwarmLink {
   // This round's exports, index = agent id, where known (trace output). Processes: what the
   // coordinator heard on the export topic; in-process: every agent's.
   virtual std::vector<std::optional<Export>> exports(uint32_t episode, uint32_t round) = 0;
+  // Perceptions sent again so far because an agent's decision had not come (processes only).
+  virtual uint64_t perceptions_resent() const { return 0; }
 };
 
 // Real agent processes: perceptions and control out, decisions in.
@@ -52,6 +56,7 @@ class DdsSwarmLink : public SwarmLink {
   std::string describe_unready() const override;
   // Decisions that came late (a past round or another coordinator run) or from unknown ids, ignored.
   uint64_t stale() const { return stale_; }
+  uint64_t perceptions_resent() const override { return resent_; }
   // Starts listening to exports (only for traces: it costs a delivery per agent and round).
   void listen_exports(dds::Participant& p);
   std::vector<std::optional<Export>> exports(uint32_t episode, uint32_t round) override;
@@ -76,6 +81,12 @@ class DdsSwarmLink : public SwarmLink {
   double deadline_ms_;
   bool per_agent_topics_;
   uint64_t stale_ = 0;
+  // Perceptions sent again to agents whose decision had not come (agent/resend_schedule.hpp),
+  // timed by how long the median agent's decision takes to come.
+  static constexpr int kRepairMinMs = 20;
+  agent::ResendSchedule repair_{kRepairMinMs, agent::ResendSchedule::kMaxMs};
+  std::chrono::steady_clock::time_point half_heard_{};  // when half the awaited decisions had come
+  uint64_t resent_ = 0;
   std::unique_ptr<dds::AllAgentsReader<Export>> exports_in_;
   std::map<uint32_t, Export> latest_exports_;
 };

@@ -132,8 +132,14 @@
       </rtps>
     </participant>
 
-    <!-- Round traffic: reliable, volatile; heartbeats every 100 ms (instead of 3 s) so that a lost
-         sample is repaired within a round's deadline.
+    <!-- Round traffic: perceptions and decisions best-effort, volatile; the coordinator repairs a
+         round instead: it sends the perception again to each agent whose decision has not come,
+         after twice the median round period (at least 100 ms), then at doubling intervals, and the
+         agent answers a copy of a round it has decided with the same decision
+         (agent/resend_schedule.hpp). Reliable, they cost two ACKNACK datagrams per agent and
+         round (a data-sharing reader acknowledges every sample it takes, over the transport) and
+         the reliable writers' bookkeeping: 25 agents ran 171-181 rounds/s reliable against
+         225-227 best-effort (bench/HISTORY.md, session 17).
          Perceptions and exports are bounded, unkeyed types (idl/firl.idl), so between
          processes of one host Fast DDS delivers them by data-sharing (its default, AUTO): the
          writer's samples sit in a pool in shared memory (/dev/shm/fast_datasharing_*) that its
@@ -150,12 +156,11 @@
          Readers on other hosts, the recorder's readers and every endpoint under DDS-Security
          (data-sharing off in code) get the same samples over the transports. -->
     <data_writer profile_name="firl/perception">
-      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
-      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>4</max_samples><max_instances>1</max_instances><max_samples_per_instance>4</max_samples_per_instance><extra_samples>28</extra_samples></resourceLimitsQos></topic>
     </data_writer>
     <data_reader profile_name="firl/perception">
-      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4096</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>1</max_instances><max_samples_per_instance>16384</max_samples_per_instance></resourceLimitsQos></topic>
     </data_reader>
     <!-- Exports: each agent writes in a partition of its own, and readers move between partitions
@@ -163,7 +168,7 @@
          with a reader per agent in reach; the profile is this one, named after the base topic). Best-effort: on long runs a reliable export stream meets a
          Fast DDS 2.9 defect (a writer stops counting one reader's acknowledgements and sends it
          ever longer GAPs; bench/README.md). The agent re-sends its export until its next round
-         instead (agent/agent_node.cpp, kExportResendMs), which also reaches a reader that matched
+         instead (agent/resend_schedule.hpp), which also reaches a reader that matched
          late. Transient-local keep-last 1: such a reader is also handed the newest at the match. -->
     <data_writer profile_name="firl/export">
       <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
@@ -174,12 +179,11 @@
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4096</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>1</max_instances><max_samples_per_instance>16384</max_samples_per_instance></resourceLimitsQos></topic>
     </data_reader>
     <data_writer profile_name="firl/decision">
-      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
-      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
     </data_writer>
     <data_reader profile_name="firl/decision">
-      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
     </data_reader>
 

@@ -52,8 +52,10 @@ for drop in 10 30; do
   awk -v a="${COV[0]}" -v b="${COV[$drop]}" 'BEGIN {exit !(b >= 0.5 * a && a > 0)}' || { echo "FAIL: the swarm did not converge at ${drop}% loss"; rc=1; }
 done
 # Loss must not change what the swarm does when the deadlines leave time for repair: reliable
-# topics are repaired by DDS, best-effort exports by the agents' re-sends (agent_node.cpp). With
-# deadlines of seconds, 30 % loss gives the same trajectory, round by round, as no loss.
+# topics are repaired by DDS, best-effort exports by the agents' re-sends, best-effort perceptions
+# and decisions by the coordinator's re-sent perceptions, which an agent that has decided answers
+# with its decision again (agent/resend_schedule.hpp). With deadlines of seconds, 30 % loss gives
+# the same trajectory, round by round, as no loss.
 for drop in 0 30; do
   cat > "$WORK/patient_$drop.yaml" <<YAML
 world: {lattice_rows: 3, lattice_cols: 3, phenomena: [{center: [300, 300]}]}
@@ -77,12 +79,17 @@ YAML
 done
 resent=$(grep -ho "[0-9]* re-sent)" "$WORK"/patient_agent_30_*.log | awk '{s += $1} END {print s + 0}')
 held=$(awk -F, 'NR == 2 {print $8}' "$WORK/patient_30/episodes.csv" 2>/dev/null)
-echo "patient deadlines at 30% loss: ${held:-?} held decisions, $resent exports re-sent by the agents"
+repaired=$(grep -ho "[0-9]* perceptions re-sent" "$WORK/patient_coordinator_30.log" | awk '{s += $1} END {print s + 0}')
+answered=$(grep -ho "[0-9]* decisions re-sent" "$WORK"/patient_agent_30_*.log | awk '{s += $1} END {print s + 0}')
+echo "patient deadlines at 30% loss: ${held:-?} held decisions, $resent exports re-sent by the agents," \
+  "$repaired perceptions re-sent by the coordinator, $answered decisions re-sent by the agents"
 if cmp -s "$WORK/patient_0/steps.csv" "$WORK/patient_30/steps.csv"; then
   echo "patient deadlines: 30% loss gives the same 40 rounds as no loss"
 else
   echo "FAIL: with patient deadlines, 30% loss changed the trajectory"; diff "$WORK/patient_0/steps.csv" "$WORK/patient_30/steps.csv" | head -5; rc=1
 fi
 [[ $resent -gt 0 ]] || { echo "FAIL: at 30% loss no agent re-sent an export (was any lost?)"; rc=1; }
+[[ $repaired -gt 0 ]] || { echo "FAIL: at 30% loss the coordinator re-sent no perception (was none lost?)"; rc=1; }
+[[ $answered -gt 0 ]] || { echo "FAIL: at 30% loss no agent answered a re-sent perception with its decision"; rc=1; }
 [[ $rc -eq 0 ]] && echo PASS && rm -rf "$WORK"
 exit $rc

@@ -115,7 +115,7 @@ TEST(LearnerProcess, DeterministicTrainingIsRepeatable) {
       EXPECT_NE(log.find("OPENBLAS_THREAD_TIMEOUT=4 from learner.blas_thread_timeout"), std::string::npos) << log;
   }
   // Every agent process ended cleanly, telling how many of its best-effort exports it re-sent
-  // (agent_node.cpp, kExportResendMs): a lost one was re-sent, and the trajectories above are the same.
+  // (agent/resend_schedule.hpp): a lost one was re-sent, and the trajectories above are the same.
   for (int i = 0; i < p.agents; ++i) {
     const std::string log = slurp(p.dir + "/agent_" + std::to_string(i) + ".log");
     EXPECT_NE(log.find(" re-sent)"), std::string::npos) << log;

@@ -6,8 +6,8 @@ firl_unit_test(test_field
 firl_unit_test(test_agent_core
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_agent_core.cpp
   LIBS firl_agent firl_policy)
-firl_unit_test(test_export_resend
-  SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_export_resend.cpp
+firl_unit_test(test_resend_schedule
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_resend_schedule.cpp
   LIBS firl_agent)
 firl_unit_test(test_export_scope
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_export_scope.cpp

@@ -1,0 +1,62 @@
+#pragma once
+// When a best-effort round message is sent again (idl/profiles/firl_profiles.xml).
+// - An agent re-sends its newest export until its next round begins (agent/agent_node.cpp): first
+//   after twice the median of its last kWindow round periods (at least 100 ms), then at doubling
+//   intervals up to 1.6 s. A sample lost on the way (a full socket buffer) costs a neighbour about
+//   two rounds, and a round that ends in time re-sends nothing. With a fixed first interval of
+//   100 ms, every round of a swarm slower than 10 rounds/s re-sent every export (N = 100 on 2
+//   cores: 0.5 re-sends per agent and round, 8 of 19 exports heard per round).
+// - The coordinator sends a round's perception again to each agent whose decision has not come
+//   (coordinator/swarm_link.cpp), and an agent that has decided that round answers with its
+//   decision again: first after twice the median time to the median agent's decision over the last
+//   kWindow rounds (at least 20 ms), then doubling. Not the round period: a round that waits for
+//   a repair is long, and a repair timed by it came ever later (9 agents, 30 % loss: 2.6 s rounds
+//   against 0.25 s with reliable perceptions).
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace firl::agent {
+
+class ResendSchedule {
+ public:
+  static constexpr int kMinMs = 100;  // an agent's exports
+  static constexpr int kMaxMs = 1600;
+  static constexpr size_t kWindow = 16;
+
+  explicit ResendSchedule(int min_ms = kMinMs, int max_ms = kMaxMs) : min_ms_(min_ms), max_ms_(max_ms) {}
+
+  // A round began at `now_ms` (any monotonic clock, in ms). Only the period between consecutive
+  // rounds of one episode counts: an episode start, or a round skipped, starts over.
+  void round_started(uint32_t episode, uint32_t round, double now_ms) {
+    if (have_last_ && episode == last_episode_ && round == last_round_ + 1) add(now_ms - last_ms_);
+    have_last_ = true;
+    last_episode_ = episode;
+    last_round_ = round;
+    last_ms_ = now_ms;
+  }
+  // A duration to time the re-sends by (instead of round periods), in ms.
+  void add(double ms) {
+    if (samples_.size() == kWindow) samples_.erase(samples_.begin());
+    samples_.push_back(ms);
+  }
+  // The wait before the first re-send.
+  int first_ms() const {
+    if (samples_.empty()) return min_ms_;
+    std::vector<double> v = samples_;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return std::clamp(static_cast<int>(2 * v[v.size() / 2]), min_ms_, max_ms_);
+  }
+  // The wait after a re-send that waited `previous_ms`.
+  int next_ms(int previous_ms) const { return std::min(2 * previous_ms, max_ms_); }
+
+ private:
+  int min_ms_, max_ms_;
+  std::vector<double> samples_;  // newest last
+  bool have_last_ = false;
+  uint32_t last_episode_ = 0, last_round_ = 0;
+  double last_ms_ = 0;
+};
+
+}  // namespace firl::agent

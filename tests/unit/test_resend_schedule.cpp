@@ -1,0 +1,68 @@
+// When an agent re-sends its export (twice the median round period, within [100 ms, 1600 ms]),
+// and the coordinator a perception (twice the median of the durations it is given, from 20 ms).
+#include <gtest/gtest.h>
+
+#include "agent/resend_schedule.hpp"
+
+using firl::agent::ResendSchedule;
+
+TEST(ResendSchedule, FirstRoundsWaitTheMinimum) {
+  ResendSchedule r;
+  EXPECT_EQ(r.first_ms(), ResendSchedule::kMinMs);
+  r.round_started(0, 0, 0.0);
+  EXPECT_EQ(r.first_ms(), ResendSchedule::kMinMs);  // no period yet
+}
+
+TEST(ResendSchedule, SlowRoundsWaitTwiceTheMedianPeriod) {
+  ResendSchedule r;
+  // Rounds of 150 ms, one outlier of 900 ms: the median ignores it.
+  double t = 0;
+  for (uint32_t k = 0; k < 10; ++k) {
+    r.round_started(0, k, t);
+    t += (k == 4 ? 900.0 : 150.0);
+  }
+  EXPECT_EQ(r.first_ms(), 300);
+}
+
+TEST(ResendSchedule, FastRoundsKeepTheMinimumAndSlowOnesTheMaximum) {
+  ResendSchedule fast, slow;
+  for (uint32_t k = 0; k < 5; ++k) fast.round_started(0, k, 10.0 * k);
+  EXPECT_EQ(fast.first_ms(), ResendSchedule::kMinMs);
+  for (uint32_t k = 0; k < 5; ++k) slow.round_started(0, k, 5000.0 * k);
+  EXPECT_EQ(slow.first_ms(), ResendSchedule::kMaxMs);
+}
+
+TEST(ResendSchedule, OnlyConsecutiveRoundsOfOneEpisodeCount) {
+  ResendSchedule r;
+  r.round_started(0, 198, 0.0);
+  r.round_started(0, 199, 200.0);  // a 200 ms period
+  r.round_started(1, 0, 5200.0);   // the gap to a new episode does not count
+  r.round_started(1, 2, 9000.0);   // nor does one over a skipped round
+  EXPECT_EQ(r.first_ms(), 400);
+}
+
+TEST(ResendSchedule, TheWindowForgetsOldRounds) {
+  ResendSchedule r;
+  double t = 0;
+  uint32_t k = 0;
+  for (; k < 20; ++k, t += 1000.0) r.round_started(0, k, t);  // slow at first
+  EXPECT_EQ(r.first_ms(), ResendSchedule::kMaxMs);
+  for (size_t j = 0; j <= ResendSchedule::kWindow; ++j, ++k, t += 60.0) r.round_started(0, k, t);
+  EXPECT_EQ(r.first_ms(), 120);
+}
+
+TEST(ResendSchedule, LaterResendsDoubleUpToTheMaximum) {
+  ResendSchedule r;
+  EXPECT_EQ(r.next_ms(100), 200);
+  EXPECT_EQ(r.next_ms(1000), ResendSchedule::kMaxMs);
+}
+
+TEST(ResendSchedule, GivenDurationsAndBoundsTimeTheCoordinatorsRepairs) {
+  ResendSchedule r(20, 1600);
+  EXPECT_EQ(r.first_ms(), 20);  // nothing measured yet
+  for (double ms : {3.0, 2.5, 4.0, 250.0, 3.5}) r.add(ms);  // one slow round among fast ones
+  EXPECT_EQ(r.first_ms(), 20);                            // 2 x 3.5 ms, raised to the minimum
+  for (int k = 0; k < 16; ++k) r.add(120.0);              // the window now holds only slow rounds
+  EXPECT_EQ(r.first_ms(), 240);
+  EXPECT_EQ(r.next_ms(1000), 1600);
+}
