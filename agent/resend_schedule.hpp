@@ -8,10 +8,11 @@
 //   cores: 0.5 re-sends per agent and round, 8 of 19 exports heard per round).
 // - The coordinator sends a round's perception again to each agent whose decision has not come
 //   (coordinator/swarm_link.cpp), and an agent that has decided that round answers with its
-//   decision again: first after twice the median time to the median agent's decision over the last
-//   kWindow rounds (at least 20 ms), then doubling. Not the round period: a round that waits for
-//   a repair is long, and a repair timed by it came ever later (9 agents, 30 % loss: 2.6 s rounds
-//   against 0.25 s with reliable perceptions).
+//   decision again: first after twice the median, over the last kWindow rounds, of the time to
+//   the last decision that came before the round's first repair (at least 20 ms), then doubling.
+//   Not the round period: a round that waits for a repair is long, and a repair timed by it came
+//   ever later (9 agents, 30 % loss: 2.6 s rounds against 0.25 s with reliable perceptions). Nor
+//   the median agent's decision: at N = 100 that re-sent 12 perceptions a round needlessly.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>

@@ -73,7 +73,7 @@ void DdsSwarmLink::on_decision(Decision&& d) {
         d.round == await_round_ && !heard_[d.agent_id]) {
       heard_[d.agent_id] = true;
       wake = ++heard_count_ == num_agents_;
-      if (heard_count_ == (num_agents_ + 1) / 2) half_heard_ = std::chrono::steady_clock::now();
+      if (!repairing_) last_heard_ = std::chrono::steady_clock::now();
     }
     inbox_.push_back(std::move(d));
   }
@@ -91,14 +91,15 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
     inbox_.clear();
     heard_.assign(num_agents_, false);
     heard_count_ = 0;
-    half_heard_ = {};
+    last_heard_ = {};
+    repairing_ = false;
     await_run_ = run;
     await_episode_ = episode;
     await_round_ = round;
     awaiting_ = true;
   }
+  const auto started = std::chrono::steady_clock::now();  // writing 100 perceptions takes ms
   for (const auto& p : perceptions) perception_.at(p.agent_id)->write(p);
-  const auto started = std::chrono::steady_clock::now();
   // The first repair comes by a quarter of the decision deadline at the latest, so that a lost
   // perception is sent again at least twice before its agent's position is held.
   int repair_ms = std::min(repair_.first_ms(), std::max(10, static_cast<int>(deadline_ms_ / 4)));
@@ -133,6 +134,10 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
     if (now < repair_at) continue;
     // Perceptions are best-effort: send this round's again to each agent not heard from. One
     // lost (or its decision lost) is repaired; one that is waiting for its neighbours drops it.
+    {
+      std::lock_guard<std::mutex> lk(inbox_mu_);
+      repairing_ = true;
+    }
     for (const auto& p : perceptions)
       if (p.agent_id < num_agents_ && !out[p.agent_id]) {
         perception_[p.agent_id]->write(p);
@@ -150,7 +155,7 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
   {
     std::lock_guard<std::mutex> lk(inbox_mu_);
     awaiting_ = false;
-    if (half_heard_ > started) repair_.add(std::chrono::duration<double, std::milli>(half_heard_ - started).count());
+    if (last_heard_ > started) repair_.add(std::chrono::duration<double, std::milli>(last_heard_ - started).count());
   }
   return out;
 }

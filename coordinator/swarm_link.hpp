@@ -82,10 +82,12 @@ class DdsSwarmLink : public SwarmLink {
   bool per_agent_topics_;
   uint64_t stale_ = 0;
   // Perceptions sent again to agents whose decision had not come (agent/resend_schedule.hpp),
-  // timed by how long the median agent's decision takes to come.
+  // timed by when the last decision before the round's first repair came (the round's last, if
+  // none was needed): what a round takes without loss, whatever the repairs of lossy rounds take.
   static constexpr int kRepairMinMs = 20;
   agent::ResendSchedule repair_{kRepairMinMs, agent::ResendSchedule::kMaxMs};
-  std::chrono::steady_clock::time_point half_heard_{};  // when half the awaited decisions had come
+  std::chrono::steady_clock::time_point last_heard_{};  // the awaited round's last decision before a repair
+  bool repairing_ = false;                              // the awaited round has been repaired
   uint64_t resent_ = 0;
   std::unique_ptr<dds::AllAgentsReader<Export>> exports_in_;
   std::map<uint32_t, Export> latest_exports_;
