@@ -167,7 +167,7 @@ struct AgentNode::Impl {
       if (export_readers.count(u) == 0)
         export_readers.emplace(u, std::make_unique<dds::Reader<Export>>(
                                       *participant, nullptr, [this](Export&& e) { on_export(std::move(e)); }, 1000,
-                                      "", dds::agent_topic<Export>(u)));
+                                      "", dds::agent_topic<Export>(u), dds::Delivery::kTransport));
   }
   uint64_t exports_heard() const {
     if (!by_topic()) return exports_in->counters().messages.load();
@@ -293,7 +293,9 @@ struct AgentNode::Impl {
     const std::string own_topic = by_topic() ? dds::agent_topic<Perception>(id) : "";
     perception_in = std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000, own_partition,
                                                               own_topic);
-    export_out = by_topic() ? std::make_unique<dds::Writer<Export>>(*participant, "", dds::agent_topic<Export>(id))
+    // A topic per agent: a reader per neighbour, which the transports serve faster (dds::Delivery).
+    export_out = by_topic() ? std::make_unique<dds::Writer<Export>>(*participant, "", dds::agent_topic<Export>(id),
+                                                                    dds::Delivery::kTransport)
                             : std::make_unique<dds::Writer<Export>>(*participant, dds::export_partition(id));
     decision_out = std::make_unique<dds::Writer<Decision>>(*participant);
     joined_at = Clock::now();

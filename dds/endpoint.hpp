@@ -32,6 +32,14 @@ inline std::string qos_error(const char* what, const std::string& topic) {
 }
 }  // namespace detail
 
+// How samples reach endpoints of other processes on the same host. kAuto: Fast DDS's data-sharing
+// where the type and QoS allow (a write notifies each reader, each data-sharing reader has a
+// listener thread of its own); kTransport: always the transports (UDP or shared-memory ports,
+// one receive thread per port for all readers of the participant). A reader per neighbour (dds.scope_by
+// topic) runs faster over the transports: 25 agents 172 against 138 rounds/s, 100 agents 24.6
+// against 15.2 (bench/HISTORY.md, session 17); a reader of many writers faster by data-sharing.
+enum class Delivery { kAuto, kTransport };
+
 // Counts of what happened on an endpoint, for logs and tests.
 struct EndpointCounters {
   std::atomic<uint64_t> messages{0};
@@ -48,7 +56,8 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   // `partition` (optional): the writer gets a publisher of its own in that DDS partition, so
   // only readers in the same partition match (e.g. one agent's perceptions). `topic_name`
   // (optional): another topic with the type and QoS of Traits::kName (agent_topic()).
-  explicit Writer(Participant& p, const std::string& partition = "", const std::string& topic_name = "")
+  explicit Writer(Participant& p, const std::string& partition = "", const std::string& topic_name = "",
+                  Delivery delivery = Delivery::kAuto)
       : participant_(p) {
     namespace fdds = eprosima::fastdds::dds;
     fdds::Topic* topic = p.topic(topic_name.empty() ? Traits::kName : topic_name, new typename Traits::PubSub());
@@ -58,7 +67,7 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     if (publisher_->get_datawriter_qos_from_profile(Traits::kName, qos) !=
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       throw DdsError(std::string("no data_writer profile '") + Traits::kName + "' in the DDS profiles");
-    if (p.secure()) qos.data_sharing().off();
+    if (p.secure() || delivery == Delivery::kTransport) qos.data_sharing().off();
     writer_ = publisher_->create_datawriter(topic, qos, this, fdds::StatusMask::publication_matched());
     if (writer_ == nullptr) throw DdsError(detail::qos_error("writer", Traits::kName));
   }
@@ -110,7 +119,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   // TypeObjects, cost the writer a core at 25 agents, and TypeObjects crash fast-discovery-server.)
   // `topic_name` (optional): as for the Writer.
   Reader(Participant& p, Signal* signal = nullptr, Callback callback = nullptr, size_t max_queue = 100000,
-         const std::string& partition = "", const std::string& topic_name = "")
+         const std::string& partition = "", const std::string& topic_name = "", Delivery delivery = Delivery::kAuto)
       : participant_(p), signal_(signal), callback_(std::move(callback)), max_queue_(max_queue) {
     namespace fdds = eprosima::fastdds::dds;
     fdds::Topic* topic = p.topic(topic_name.empty() ? Traits::kName : topic_name, new typename Traits::PubSub());
@@ -120,7 +129,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     if (subscriber_->get_datareader_qos_from_profile(Traits::kName, qos) !=
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       throw DdsError(std::string("no data_reader profile '") + Traits::kName + "' in the DDS profiles");
-    if (p.secure()) qos.data_sharing().off();
+    if (p.secure() || delivery == Delivery::kTransport) qos.data_sharing().off();
     reader_ = subscriber_->create_datareader(topic, qos, this, fdds::StatusMask::all());
     if (reader_ == nullptr) throw DdsError(detail::qos_error("reader", Traits::kName));
   }
