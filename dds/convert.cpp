@@ -84,8 +84,8 @@ void to_wire(const Decision& in, msg::Decision& out) {
   out.action(in.action);
   out.explored(in.explored);
   out.policy_version(in.policy_version);
-  out.features(in.features);
-  out.q_values(in.q_values);
+  out.features(bounded(in.features, kMaxFeatures, "decision.features", in.agent_id));
+  out.q_values(bounded(in.q_values, kMaxQValues, "decision.q_values", in.agent_id));
 }
 void from_wire(const msg::Decision& in, Decision& out) {
   out.agent_id = in.agent_id();

@@ -40,7 +40,8 @@ FIRL_TOPIC(Status, Status, "firl/status")
 // can deliver them by data-sharing between processes of one host). to_wire throws WireBoundError
 // naming the field when a message holds more.
 inline constexpr size_t kMaxNeighbours = 1024;  // Perception.neighbours and Perception.nearby
-inline constexpr size_t kMaxFeatures = 64;      // Export.features
+inline constexpr size_t kMaxFeatures = 64;      // Export.features, Decision.features
+inline constexpr size_t kMaxQValues = 1024;     // Decision.q_values: one per action
 
 struct WireBoundError : std::length_error {
   using std::length_error::length_error;

@@ -151,8 +151,9 @@
          traffic is one sample per writer and round, so a pool of 32 holds 32 rounds of lag
          (tests/integration/dds_probe.cpp sends a burst of 30). Readers hear one writer per agent
          on one instance: their history is deep enough for every agent's samples of a few rounds.
-         Decisions stay keyed and unbounded, so over the transports: with them over data-sharing
-         too, two N = 100 runs slowed to ~2 rounds/s in their second episode (bench/README.md).
+         Decisions too, since session 17 (best-effort: 25 agents 253 against 235 rounds/s over
+         UDP). Reliable and over data-sharing, two N = 100 runs had slowed to ~2 rounds/s in their
+         second episode (session 10, bench/HISTORY.md).
          Readers on other hosts, the recorder's readers and every endpoint under DDS-Security
          (data-sharing off in code) get the same samples over the transports. -->
     <data_writer profile_name="firl/perception">
@@ -180,11 +181,11 @@
     </data_reader>
     <data_writer profile_name="firl/decision">
       <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>4</max_samples><max_instances>1</max_instances><max_samples_per_instance>4</max_samples_per_instance><extra_samples>28</extra_samples></resourceLimitsQos></topic>
     </data_writer>
     <data_reader profile_name="firl/decision">
       <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>4096</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4096</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>1</max_instances><max_samples_per_instance>16384</max_samples_per_instance></resourceLimitsQos></topic>
     </data_reader>
 
     <!-- Graph steps must all reach the learner: reliable, a deep queue for free-running mode. -->
