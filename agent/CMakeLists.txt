@@ -14,5 +14,5 @@ target_link_libraries(firl_agent
 
 # --- executables (lead) ---
 add_executable(firl-agent main.cpp agent_node.cpp)
-target_link_libraries(firl-agent PRIVATE firl_agent firl_dds firl_config firl_process CLI11::CLI11)
+target_link_libraries(firl-agent PRIVATE firl_agent firl_world firl_dds firl_config firl_process CLI11::CLI11)
 install(TARGETS firl-agent RUNTIME DESTINATION bin)

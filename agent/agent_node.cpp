@@ -18,6 +18,8 @@
 #include "agent/field_following.hpp"
 #include "agent/firl_program.hpp"
 #include "agent/learned_policy.hpp"
+#include "coordinator/neighbourhood.hpp"
+#include "coordinator/world.hpp"
 #include "dds/endpoint.hpp"
 #include "policy/policy_weights.hpp"
 #include "policy/qnet_eigen.hpp"
@@ -304,6 +306,30 @@ struct AgentNode::Impl {
         (opt.asynchronous ? "asynchronous" : "synchronous") + ")");
   }
 
+  // Radio scope: once linked to the coordinator, and before round 0, subscribes to the exports of
+  // the agents round 0 of the first episode will name (the coordinator's scope_exports on the
+  // world's reset positions, which this config fixes), so that their readers match while the rest
+  // of the swarm is still linking. Else each agent made them when round 0 came, and at N = 200
+  // through a discovery server they matched over the first ~9 rounds, each waiting out the export
+  // deadline. Not at start: 200 agents announcing all their endpoints at once overran the
+  // server, which then skipped endpoints whose participant it had not heard of yet. A wrong guess
+  // (another seed or episode) is corrected at round 0.
+  bool first_scope_tried = false;
+  void subscribe_first_scope() {
+    if (first_scope_tried || rounds_run > 0 || cfg.dds.export_scope != config::ExportScope::kRadio) return;
+    first_scope_tried = true;
+    try {
+      const world::Model model(cfg.world);
+      const world::State s = world::reset(model, cfg.seed, 0);
+      std::vector<uint32_t> first =
+          world::radius_neighbours(s.positions, cfg.world.comm_range + cfg.dds.export_margin).at(id);
+      subscribe_exports(first);
+      scope = std::move(first);
+    } catch (const std::exception& e) {
+      log(std::string("no export scope before round 0: ") + e.what());
+    }
+  }
+
   std::unique_ptr<dds::Reader<Export>> make_export_reader() {
     const bool all = cfg.dds.export_scope == config::ExportScope::kAll;
     return std::make_unique<dds::Reader<Export>>(*participant, nullptr, [this](Export&& e) { on_export(std::move(e)); },
@@ -336,6 +362,7 @@ struct AgentNode::Impl {
 
   void heartbeat(bool force) {
     const bool now_linked = linked();
+    if (now_linked) subscribe_first_scope();
     if (now_linked != was_linked) force = true;
     if (!force && seconds_since(last_heartbeat) < 1.0) return;
     was_linked = now_linked;
