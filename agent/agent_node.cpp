@@ -178,9 +178,9 @@ struct AgentNode::Impl {
     return n;
   }
 
-  // The round this agent took last and, once it has decided it, the decision. Perceptions and
-  // decisions are best-effort: the coordinator sends a round's perception again to an agent whose
-  // decision has not come (coordinator/swarm_link.cpp). A copy of a decided round is answered with
+  // The round this agent took last and, once it has decided it, the decision. Decisions are
+  // best-effort: the coordinator sends a round's perception again to an agent whose decision has
+  // not come (coordinator/swarm_link.cpp). A copy of a decided round is answered with
   // the same decision again; one of the round in progress is dropped (its decision is coming).
   struct RoundKey {
     uint64_t run = 0;

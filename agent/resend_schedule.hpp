@@ -11,8 +11,8 @@
 //   decision again: first after twice the median, over the last kWindow rounds, of the time to
 //   the last decision that came before the round's first repair (at least 20 ms), then doubling.
 //   Not the round period: a round that waits for a repair is long, and a repair timed by it came
-//   ever later (9 agents, 30 % loss: 2.6 s rounds against 0.25 s with reliable perceptions). Nor
-//   the median agent's decision: at N = 100 that re-sent 12 perceptions a round needlessly.
+//   ever later (9 agents, 30 % loss, perceptions best-effort then: 2.6 s rounds against 0.25 s
+//   reliable). Nor the median agent's decision: at N = 100 that re-sent 12 perceptions a round.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>

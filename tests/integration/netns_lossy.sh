@@ -52,9 +52,9 @@ for drop in 10 30; do
   awk -v a="${COV[0]}" -v b="${COV[$drop]}" 'BEGIN {exit !(b >= 0.5 * a && a > 0)}' || { echo "FAIL: the swarm did not converge at ${drop}% loss"; rc=1; }
 done
 # Loss must not change what the swarm does when the deadlines leave time for repair: reliable
-# topics are repaired by DDS, best-effort exports by the agents' re-sends, best-effort perceptions
-# and decisions by the coordinator's re-sent perceptions, which an agent that has decided answers
-# with its decision again (agent/resend_schedule.hpp). With deadlines of seconds, 30 % loss gives
+# topics are repaired by DDS, best-effort exports by the agents' re-sends, best-effort decisions
+# by the coordinator's re-sent perceptions, which an agent that has decided answers with its
+# decision again (agent/resend_schedule.hpp). With deadlines of seconds, 30 % loss gives
 # the same trajectory, round by round, as no loss.
 for drop in 0 30; do
   cat > "$WORK/patient_$drop.yaml" <<YAML
