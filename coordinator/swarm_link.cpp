@@ -101,7 +101,7 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
   const auto started = std::chrono::steady_clock::now();  // writing 100 perceptions takes ms
   for (const auto& p : perceptions) perception_.at(p.agent_id)->write(p);
   // The first repair comes by a quarter of the decision deadline at the latest, so that a lost
-  // perception is sent again at least twice before its agent's position is held.
+  // decision is asked for again at least twice before its agent's position is held.
   int repair_ms = std::min(repair_.first_ms(), std::max(10, static_cast<int>(deadline_ms_ / 4)));
   auto repair_at = started + std::chrono::milliseconds(repair_ms);
   std::vector<std::optional<Decision>> out(num_agents_);
