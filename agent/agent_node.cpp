@@ -321,8 +321,7 @@ struct AgentNode::Impl {
     try {
       const world::Model model(cfg.world);
       const world::State s = world::reset(model, cfg.seed, 0);
-      std::vector<uint32_t> first =
-          world::radius_neighbours(s.positions, cfg.world.comm_range + cfg.dds.export_margin).at(id);
+      std::vector<uint32_t> first = world::radius_neighbours(s.positions, config::export_reach(cfg)).at(id);
       subscribe_exports(first);
       scope = std::move(first);
     } catch (const std::exception& e) {
@@ -362,7 +361,6 @@ struct AgentNode::Impl {
 
   void heartbeat(bool force) {
     const bool now_linked = linked();
-    if (now_linked) subscribe_first_scope();
     if (now_linked != was_linked) force = true;
     if (!force && seconds_since(last_heartbeat) < 1.0) return;
     was_linked = now_linked;
@@ -655,6 +653,7 @@ struct AgentNode::Impl {
       pump();
       apply_episode_start();
       heartbeat(false);
+      if (linked()) subscribe_first_scope();
       if (episode_started && !told_waiting && seconds_since(last_perception) > 5.0) {
         log("no perception for 5 s: waiting for the coordinator (" + link_state() + ")");
         told_waiting = true;

@@ -228,6 +228,9 @@ std::string to_string(ExportScope s);
 std::string to_string(ScopeBy s);
 // True when perceptions and exports go on a topic per agent (dds.scope_by, auto resolved).
 bool per_agent_topics(const DdsConfig& d);
+// dds.export_scope radio: the distance within which an agent listens to others' exports, metres
+// (the coordinator's scope for each round, and an agent's guess before round 0).
+inline double export_reach(const Config& c) { return c.world.comm_range + c.dds.export_margin; }
 std::string to_string(PolicyKind p);
 Method parse_method(const std::string& s);  // throws ConfigError naming the allowed values
 

@@ -98,7 +98,7 @@ struct CoordinatorApp::Impl {
     if (inproc != nullptr || cfg.dds.export_scope != config::ExportScope::kRadio) return;
     std::vector<Vec2> at(perceptions.size());
     for (size_t i = 0; i < at.size(); ++i) at[i] = perceptions[i].position;
-    auto reach = world::radius_neighbours(at, cfg.world.comm_range + cfg.dds.export_margin);
+    auto reach = world::radius_neighbours(at, config::export_reach(cfg));
     for (size_t i = 0; i < at.size(); ++i) perceptions[i].nearby = std::move(reach[i]);
   }
   bool learned() const { return cfg.agent.policy == config::PolicyKind::kLearned; }
