@@ -21,6 +21,7 @@
 #include "coordinator/neighbourhood.hpp"
 #include "coordinator/world.hpp"
 #include "dds/endpoint.hpp"
+#include "dds/rematch.hpp"
 #include "policy/policy_weights.hpp"
 #include "policy/qnet_eigen.hpp"
 
@@ -163,13 +164,11 @@ struct AgentNode::Impl {
         continue;
       }
       exports_of_dropped += it->second->counters().messages.load();
+      rm_exports.erase(it->first);
       it = export_readers.erase(it);
     }
     for (uint32_t u : ids)
-      if (export_readers.count(u) == 0)
-        export_readers.emplace(u, std::make_unique<dds::Reader<Export>>(
-                                      *participant, nullptr, [this](Export&& e) { on_export(std::move(e)); }, 1000,
-                                      "", dds::agent_topic<Export>(u), dds::Delivery::kTransport));
+      if (export_readers.count(u) == 0) export_readers.emplace(u, make_neighbour_reader(u));
   }
   uint64_t exports_heard() const {
     if (!by_topic()) return exports_in->counters().messages.load();
@@ -291,19 +290,86 @@ struct AgentNode::Impl {
     }
     // Only this agent's perceptions: the coordinator writes each agent's in a partition (or on a
     // topic) of its own.
-    const std::string own_partition = by_topic() ? "" : dds::perception_partition(id);
-    const std::string own_topic = by_topic() ? dds::agent_topic<Perception>(id) : "";
-    perception_in = std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000, own_partition,
-                                                              own_topic);
-    // A topic per agent: a reader per neighbour, which the transports serve faster (dds::Delivery).
-    export_out = by_topic() ? std::make_unique<dds::Writer<Export>>(*participant, "", dds::agent_topic<Export>(id),
-                                                                    dds::Delivery::kTransport)
-                            : std::make_unique<dds::Writer<Export>>(*participant, dds::export_partition(id));
+    perception_in = make_perception_reader();
+    export_out = make_export_writer();
     decision_out = std::make_unique<dds::Writer<Decision>>(*participant);
+    for (dds::Rematch* r : {&rm_perception, &rm_decision, &rm_status, &rm_control, &rm_weights, &rm_export_out})
+      *r = dds::Rematch(rematch_first_s());
     joined_at = Clock::now();
     link_notice_at = joined_at + std::chrono::seconds(kLinkNoticeS);
     log(std::string("joined domain ") + std::to_string(participant->domain()) + " (" + participant->describe() + ", " +
         (opt.asynchronous ? "asynchronous" : "synchronous") + ")");
+  }
+
+  std::unique_ptr<dds::Reader<Perception>> make_perception_reader() {
+    const std::string own_partition = by_topic() ? "" : dds::perception_partition(id);
+    const std::string own_topic = by_topic() ? dds::agent_topic<Perception>(id) : "";
+    return std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000, own_partition, own_topic);
+  }
+  // A topic per agent: a reader per neighbour, which the transports serve faster (dds::Delivery).
+  std::unique_ptr<dds::Writer<Export>> make_export_writer() {
+    return by_topic() ? std::make_unique<dds::Writer<Export>>(*participant, "", dds::agent_topic<Export>(id),
+                                                              dds::Delivery::kTransport)
+                      : std::make_unique<dds::Writer<Export>>(*participant, dds::export_partition(id));
+  }
+  std::unique_ptr<dds::Reader<Export>> make_neighbour_reader(uint32_t u) {
+    return std::make_unique<dds::Reader<Export>>(*participant, nullptr, [this](Export&& e) { on_export(std::move(e)); },
+                                                 1000, "", dds::agent_topic<Export>(u), dds::Delivery::kTransport);
+  }
+
+  // Discovery-server profile: an endpoint that should have matched and has not is made again
+  // (dds/rematch.hpp): the coordinator's four, the learner's weights, and with a topic per agent
+  // each neighbour's export reader and, while some neighbour's is matched, the export writer.
+  // The first wait is dds.rematch_after_s, up to 40 % longer by id, so that a swarm that started together does not make them
+  // all again at once.
+  double rematch_first_s() const {
+    return config::rematch_after_s(cfg.dds) * (1.0 + 0.05 * (id % 9));
+  }
+  dds::Rematch rm_perception, rm_decision, rm_status, rm_control, rm_weights, rm_export_out;
+  std::map<uint32_t, dds::Rematch> rm_exports;
+  uint64_t endpoints_remade = 0;
+  bool learner_expected = false;  // an episode start with exploration, or a round asking for a policy version
+  void remade(const std::string& what) {
+    ++endpoints_remade;
+    log("made the " + what + " again: it had not matched (" + std::to_string(endpoints_remade) + " so far)");
+  }
+  void rematch_endpoints() {
+    if (config::rematch_after_s(cfg.dds) <= 0) return;
+    const double t = seconds_since(t0);
+    if (rm_perception.due(perception_in->matched() > 0, t)) {
+      perception_in = make_perception_reader();
+      remade("perception reader");
+    }
+    if (rm_decision.due(decision_out->matched() > 0, t)) {
+      decision_out = std::make_unique<dds::Writer<Decision>>(*participant);
+      remade("decision writer");
+    }
+    if (rm_status.due(status_out->matched() > 0, t)) {
+      status_out = std::make_unique<dds::Writer<Status>>(*participant);
+      remade("status writer");
+    }
+    if (rm_control.due(control_in->matched() > 0, t)) {
+      control_in = std::make_unique<dds::Reader<Control>>(*participant, &signal);
+      remade("control reader");
+    }
+    if (learner_expected && rm_weights.due(weights_in->matched() > 0, t)) {
+      weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
+      remade("weights reader");
+    }
+    if (!by_topic()) return;
+    bool any_heard = false;
+    for (auto& [u, r] : export_readers) {
+      any_heard = any_heard || r->matched() > 0;
+      auto rm = rm_exports.try_emplace(u, rematch_first_s()).first;
+      if (!rm->second.due(r->matched() > 0, t)) continue;
+      exports_of_dropped += r->counters().messages.load();
+      r = make_neighbour_reader(u);
+      remade("export reader of agent " + std::to_string(u));
+    }
+    if (rm_export_out.due(!any_heard || export_out->matched() > 0, t)) {
+      export_out = make_export_writer();
+      remade("export writer");
+    }
   }
 
   // Radio scope: once linked to the coordinator, and before round 0, subscribes to the exports of
@@ -457,6 +523,7 @@ struct AgentNode::Impl {
     if (!pending_start) return;
     const Control s = *pending_start;
     pending_start.reset();
+    if (s.epsilon > 0) learner_expected = true;
     if (s.run != current_run) {
       // A coordinator run this agent has not been in: start afresh, whatever the episode number.
       char line[160];
@@ -561,6 +628,7 @@ struct AgentNode::Impl {
       return;
     }
     taken = RoundKey{p.run, p.episode, p.round};
+    if (p.min_policy_version > 0) learner_expected = true;
     decided.reset();
     scope_exports(p);
     ++rounds_run;
@@ -653,6 +721,7 @@ struct AgentNode::Impl {
       pump();
       apply_episode_start();
       heartbeat(false);
+      rematch_endpoints();
       if (linked()) subscribe_first_scope();
       if (episode_started && !told_waiting && seconds_since(last_perception) > 5.0) {
         log("no perception for 5 s: waiting for the coordinator (" + link_state() + ")");
@@ -685,15 +754,15 @@ struct AgentNode::Impl {
     status_out->wait_acked(1.0);
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
-    char heard[256];
+    char heard[320];
     std::snprintf(heard, sizeof heard,
                   "; exports heard %.2f per round over %llu rounds (scope %s by %s, %llu changes, %llu re-sent); "
-                  "%llu decisions re-sent; %d participants known",
+                  "%llu decisions re-sent; %d participants known, %llu endpoints made again",
                   rounds_run ? double(exports_heard()) / double(rounds_run) : 0.0,
                   static_cast<unsigned long long>(rounds_run), config::to_string(cfg.dds.export_scope).c_str(),
                   by_topic() ? "topic" : "partition", static_cast<unsigned long long>(scope_changes),
                   static_cast<unsigned long long>(exports_resent), static_cast<unsigned long long>(decisions_resent),
-                  participant->remote_participants());
+                  participant->remote_participants(), static_cast<unsigned long long>(endpoints_remade));
     log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + "; peak RSS " +
         std::to_string(ru.ru_maxrss / 1024) + " MB" + heard);
     return 0;

@@ -148,11 +148,18 @@ struct DdsConfig {
   uint32_t test_drop_percent = 0;      // > 0: Fast DDS's lossy test transport drops this % of data
                                        // messages (only inside an isolated network namespace)
   ExportScope export_scope = ExportScope::kRadio;
-  double export_margin = 100.0;        // metres beyond comm_range an agent already listens to: two
-                                       // agents at 10 m/s close 100 m in 5 rounds, time to re-match
+  double export_margin = 50.0;         // metres beyond comm_range an agent already listens to: two
+                                       // agents at 10 m/s close 50 m in 2.5 rounds, time to re-match
+                                       // (100 agents through the server: 27.9 rounds/s against 21.9
+                                       // with 100 m, 26.4 with 35 m; bench/HISTORY.md, session 18)
   uint32_t export_slack = 8;           // subscriptions an agent keeps beyond those it wants before it
                                        // narrows its scope (agent/export_scope.hpp)
   ScopeBy scope_by = ScopeBy::kAuto;   // per_agent_topics() resolves auto
+  // discovery-server profile: an endpoint unmatched this long is made again, then at doubling
+  // waits (dds/rematch.hpp); 0: never. Well past the 8-14 s that 200 agents take to discover
+  // through the server here: at 10 s the remade endpoints of 200 agents overran the server, and
+  // no agent linked (2 runs of 2; bench/HISTORY.md, session 18).
+  double rematch_after_s = 30.0;
   SecurityConfig security;             // DDS-Security (authentication, access control, encryption)
 };
 
@@ -231,6 +238,11 @@ bool per_agent_topics(const DdsConfig& d);
 // dds.export_scope radio: the distance within which an agent listens to others' exports, metres
 // (the coordinator's scope for each round, and an agent's guess before round 0).
 inline double export_reach(const Config& c) { return c.world.comm_range + c.dds.export_margin; }
+// The first wait before an unmatched endpoint is made again (dds/rematch.hpp): dds.rematch_after_s
+// with the discovery-server profile, else 0 (never: simple discovery retries by itself).
+inline double rematch_after_s(const DdsConfig& d) {
+  return d.profile == Profile::kDiscoveryServer ? d.rematch_after_s : 0.0;
+}
 std::string to_string(PolicyKind p);
 Method parse_method(const std::string& s);  // throws ConfigError naming the allowed values
 

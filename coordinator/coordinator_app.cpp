@@ -22,6 +22,7 @@
 #include "coordinator/swarm_link.hpp"
 #include "coordinator/world.hpp"
 #include "dds/endpoint.hpp"
+#include "dds/rematch.hpp"
 #include "policy/policy_weights.hpp"
 
 namespace firl::coordinator {
@@ -126,8 +127,8 @@ struct CoordinatorApp::Impl {
       link = std::move(l);
       if (learned() && opt.policy_file.empty()) weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
     } else {
-      auto l = std::make_unique<DdsSwarmLink>(*participant, *control, n(), cfg.coordinator.decision_deadline_ms,
-                                              config::per_agent_topics(cfg.dds));
+      auto l = std::make_unique<DdsSwarmLink>(*participant, control, n(), cfg.coordinator.decision_deadline_ms,
+                                              config::per_agent_topics(cfg.dds), config::rematch_after_s(cfg.dds));
       if (opt.trace) l->listen_exports(*participant);
       link = std::move(l);
     }
@@ -171,8 +172,29 @@ struct CoordinatorApp::Impl {
         std::to_string(dropped) + " rows of unfinished episodes removed");
   }
 
+  // Discovery-server profile: the status reader, the control writer and the link's endpoints are
+  // made again when they should have matched and have not (dds/rematch.hpp).
+  dds::Rematch rm_status_in{config::rematch_after_s(cfg.dds)}, rm_control{config::rematch_after_s(cfg.dds)};
+  void remake_unmatched() {
+    if (config::rematch_after_s(cfg.dds) <= 0 || inprocess()) return;
+    const double t = dds::monotonic_s();
+    std::string made = link->remake_unmatched(t);
+    auto add = [&made](const char* what) { made += std::string(made.empty() ? "" : ", ") + what; };
+    if (rm_status_in.due(status_in->matched() > 0, t)) {
+      status_in = std::make_unique<dds::Reader<Status>>(*participant, &signal);
+      add("the status reader");
+    }
+    if (rm_control.due(control->matched() > 0, t)) {
+      control = std::make_unique<dds::Writer<Control>>(*participant);
+      if (episode_started) control->write(current_start);
+      add("the control writer");
+    }
+    if (!made.empty()) log("made again, as they had not matched: " + made);
+  }
+
   // Reads statuses: agents alive, id requests, learner progress.
   void poll_status() {
+    remake_unmatched();
     std::vector<Status> in;
     status_in->take(in);
     for (auto& s : in) {

@@ -25,35 +25,60 @@ std::unique_ptr<agent::Policy> make_policy(const config::Config& cfg, uint32_t i
   return std::make_unique<agent::LearnedPolicy>(cfg.feature_set(), cfg.world.num_actions());
 }
 
-DdsSwarmLink::DdsSwarmLink(dds::Participant& p, dds::Writer<Control>& control, uint32_t num_agents,
-                           double deadline_ms, bool per_agent_topics)
-    : control_(control),
-      decision_(p, nullptr, [this](Decision&& d) { on_decision(std::move(d)); }),
+DdsSwarmLink::DdsSwarmLink(dds::Participant& p, std::unique_ptr<dds::Writer<Control>>& control, uint32_t num_agents,
+                           double deadline_ms, bool per_agent_topics, double rematch_after_s)
+    : participant_(p),
+      control_(control),
       num_agents_(num_agents),
       deadline_ms_(deadline_ms),
-      per_agent_topics_(per_agent_topics) {
+      per_agent_topics_(per_agent_topics),
+      rm_decision_(rematch_after_s) {
   heard_.assign(num_agents, false);
   if (num_agents > dds::kMaxNeighbours + 1)  // a perception may name every other agent
     throw std::invalid_argument("world: " + std::to_string(num_agents) + " agents; agent processes take at most " +
                                 std::to_string(dds::kMaxNeighbours + 1) +
                                 " (a perception over DDS names at most " + std::to_string(dds::kMaxNeighbours) +
                                 " neighbours, idl/firl.idl)");
-  for (uint32_t i = 0; i < num_agents; ++i)
-    perception_.push_back(per_agent_topics
-                              ? std::make_unique<dds::Writer<Perception>>(p, "", dds::agent_topic<Perception>(i))
-                              : std::make_unique<dds::Writer<Perception>>(p, dds::perception_partition(i)));
+  decision_ = make_decision_reader();
+  for (uint32_t i = 0; i < num_agents; ++i) perception_.push_back(make_perception_writer(i));
+  rm_perception_.assign(num_agents, dds::Rematch(rematch_after_s));
+}
+
+std::unique_ptr<dds::Writer<Perception>> DdsSwarmLink::make_perception_writer(uint32_t agent) {
+  return per_agent_topics_ ? std::make_unique<dds::Writer<Perception>>(participant_, "", dds::agent_topic<Perception>(agent))
+                           : std::make_unique<dds::Writer<Perception>>(participant_, dds::perception_partition(agent));
+}
+
+std::unique_ptr<dds::Reader<Decision>> DdsSwarmLink::make_decision_reader() {
+  return std::make_unique<dds::Reader<Decision>>(participant_, nullptr,
+                                                 [this](Decision&& d) { on_decision(std::move(d)); });
+}
+
+std::string DdsSwarmLink::remake_unmatched(double now_s) {
+  std::string agents;
+  for (uint32_t i = 0; i < num_agents_; ++i)
+    if (rm_perception_[i].due(perception_[i]->matched() > 0, now_s)) {
+      perception_[i] = make_perception_writer(i);
+      agents += (agents.empty() ? "" : ", ") + std::to_string(i);
+    }
+  std::string out = agents.empty() ? "" : "perception writers of agents " + agents;
+  if (rm_decision_.due(decision_->matched() > 0, now_s)) {
+    decision_ = make_decision_reader();
+    out += std::string(out.empty() ? "" : ", ") + "the decision reader";
+  }
+  return out;
 }
 
 void DdsSwarmLink::listen_exports(dds::Participant& p) {
   exports_in_ = std::make_unique<dds::AllAgentsReader<Export>>(p, per_agent_topics_, num_agents_, dds::kAllExports);
 }
 
-void DdsSwarmLink::start_episode(const Control& c) { control_.write(c); }
+void DdsSwarmLink::start_episode(const Control& c) { control_->write(c); }
 
 bool DdsSwarmLink::ready() const {
   for (const auto& w : perception_)
     if (w->matched() < 1) return false;
-  return decision_.matched() >= static_cast<int>(num_agents_);
+  return decision_->matched() >= static_cast<int>(num_agents_);
 }
 
 std::string DdsSwarmLink::describe_unready() const {
@@ -62,7 +87,7 @@ std::string DdsSwarmLink::describe_unready() const {
   for (uint32_t i = 0; i < num_agents_; ++i)
     if (perception_[i]->matched() < 1 && ++count <= 20) deaf += (deaf.empty() ? "" : ", ") + std::to_string(i);
   return std::to_string(count) + " agents' perception readers not matched (" + deaf + "), " +
-         std::to_string(decision_.matched()) + " decision writers of " + std::to_string(num_agents_) + " matched";
+         std::to_string(decision_->matched()) + " decision writers of " + std::to_string(num_agents_) + " matched";
 }
 
 void DdsSwarmLink::on_decision(Decision&& d) {

@@ -16,6 +16,7 @@
 #include "agent/resend_schedule.hpp"
 #include "config/config.hpp"
 #include "dds/endpoint.hpp"
+#include "dds/rematch.hpp"
 #include "policy/qnet_eigen.hpp"
 #include "protocol/messages.hpp"
 
@@ -40,15 +41,24 @@ class SwarmLink {
   virtual std::vector<std::optional<Export>> exports(uint32_t episode, uint32_t round) = 0;
   // Perceptions sent again so far because an agent's decision had not come (processes only).
   virtual uint64_t perceptions_resent() const { return 0; }
+  // Makes again the endpoints that should have matched and have not (dds/rematch.hpp), at
+  // `now_s` (dds::monotonic_s); returns what it made again ("perception writers of agents 3, 7"),
+  // or "".
+  virtual std::string remake_unmatched(double now_s) {
+    (void)now_s;
+    return "";
+  }
 };
 
 // Real agent processes: perceptions and control out, decisions in.
 class DdsSwarmLink : public SwarmLink {
  public:
   // `per_agent_topics` (config::per_agent_topics): each agent's perceptions (and, for traces,
-  // exports) on a topic of its own, else in a partition of its own.
-  DdsSwarmLink(dds::Participant& p, dds::Writer<Control>& control, uint32_t num_agents, double deadline_ms,
-               bool per_agent_topics = false);
+  // exports) on a topic of its own, else in a partition of its own. `control`: the owner's
+  // control writer, which it may make again. `rematch_after_s`: remake_unmatched()'s first wait
+  // (config::rematch_after_s; 0: never).
+  DdsSwarmLink(dds::Participant& p, std::unique_ptr<dds::Writer<Control>>& control, uint32_t num_agents,
+               double deadline_ms, bool per_agent_topics = false, double rematch_after_s = 0);
   void start_episode(const Control& c) override;
   std::vector<std::optional<Decision>> round(const std::vector<Perception>& perceptions) override;
   std::string describe() const override { return "processes"; }
@@ -57,12 +67,17 @@ class DdsSwarmLink : public SwarmLink {
   // Decisions that came late (a past round or another coordinator run) or from unknown ids, ignored.
   uint64_t stale() const { return stale_; }
   uint64_t perceptions_resent() const override { return resent_; }
+  // A perception writer without its agent's reader, or the decision reader without any writer.
+  std::string remake_unmatched(double now_s) override;
   // Starts listening to exports (only for traces: it costs a delivery per agent and round).
   void listen_exports(dds::Participant& p);
   std::vector<std::optional<Export>> exports(uint32_t episode, uint32_t round) override;
 
  private:
-  dds::Writer<Control>& control_;
+  dds::Participant& participant_;
+  std::unique_ptr<dds::Writer<Control>>& control_;
+  std::unique_ptr<dds::Writer<Perception>> make_perception_writer(uint32_t agent);
+  std::unique_ptr<dds::Reader<Decision>> make_decision_reader();
   std::vector<std::unique_ptr<dds::Writer<Perception>>> perception_;  // one per agent, in its partition or topic
   dds::Signal signal_;
   // Decisions arrive on the DDS listener thread and queue here; the round is woken once, when the
@@ -76,10 +91,12 @@ class DdsSwarmLink : public SwarmLink {
   bool awaiting_ = false;
   std::vector<bool> heard_;  // agents whose decision of the awaited round is in the inbox
   uint32_t heard_count_ = 0;
-  dds::Reader<Decision> decision_;
+  std::unique_ptr<dds::Reader<Decision>> decision_;
   uint32_t num_agents_;
   double deadline_ms_;
   bool per_agent_topics_;
+  std::vector<dds::Rematch> rm_perception_;  // remake_unmatched()
+  dds::Rematch rm_decision_;
   uint64_t stale_ = 0;
   // Perceptions sent again to agents whose decision had not come (agent/resend_schedule.hpp),
   // timed by when the last decision before the round's first repair came (the round's last, if

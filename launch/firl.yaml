@@ -68,8 +68,9 @@ dds:
   profile: local        # local (UDP on 127.0.0.1) | local-shm (+ shared memory) | local-udp | network | discovery-server
   domain: 0             # FIRL_DOMAIN overrides
   export_scope: radio   # radio: hear only agents within comm_range + export_margin | all
-  export_margin: 100    # metres
+  export_margin: 50     # metres
   export_slack: 8       # subscriptions kept beyond those wanted before the scope narrows
+  rematch_after_s: 30   # discovery-server profile: an endpoint unmatched this long is made again (0: never)
   scope_by: auto        # per-agent traffic in a partition (partition) or on a topic of its own
                         # (topic: a discovery server then relays only what an agent shares);
                         # auto: topic with the discovery-server profile, else partition

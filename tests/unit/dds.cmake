@@ -1,2 +1,4 @@
 # Unit tests of dds/: the perceptions' and exports' wire bounds (dds/convert.cpp; no DDS traffic).
 firl_unit_test(test_wire_bounds SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_wire_bounds.cpp LIBS firl_dds)
+# When an endpoint that has not matched is made again (dds/rematch.hpp; no DDS traffic).
+firl_unit_test(test_rematch SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_rematch.cpp LIBS firl_dds)

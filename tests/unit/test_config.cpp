@@ -74,6 +74,7 @@ TEST(Config, BadValuesAreRejectedWithWhatIsAllowed) {
   EXPECT_NE(error_of("dds:\n  export_scope: cell\n").find("key 'export_scope': expected one of radio|all, got 'cell'"),
             std::string::npos);
   EXPECT_NE(error_of("dds:\n  export_margin: -1\n").find("key 'export_margin'"), std::string::npos);
+  EXPECT_NE(error_of("dds:\n  rematch_after_s: -5\n").find("key 'rematch_after_s'"), std::string::npos);
   EXPECT_NE(error_of("dds:\n  export_slack: -2\n").find("key 'export_slack'"), std::string::npos);
   EXPECT_NE(error_of("dds:\n  scope_by: cell\n").find("t.yaml:2: key 'scope_by': expected one of auto|partition|topic, got 'cell'"),
             std::string::npos);
