@@ -304,7 +304,9 @@ struct AgentNode::Impl {
   std::unique_ptr<dds::Reader<Perception>> make_perception_reader() {
     const std::string own_partition = by_topic() ? "" : dds::perception_partition(id);
     const std::string own_topic = by_topic() ? dds::agent_topic<Perception>(id) : "";
-    return std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000, own_partition, own_topic);
+    // Over UDP (the profiles' comment on round traffic says why).
+    return std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000, own_partition, own_topic,
+                                                     dds::Delivery::kTransport);
   }
   // A topic per agent: a reader per neighbour, which the transports serve faster (dds::Delivery).
   std::unique_ptr<dds::Writer<Export>> make_export_writer() {
@@ -320,11 +322,9 @@ struct AgentNode::Impl {
   // Discovery-server profile: an endpoint that should have matched and has not is made again
   // (dds/rematch.hpp): the coordinator's four, the learner's weights, and with a topic per agent
   // each neighbour's export reader and, while some neighbour's is matched, the export writer.
-  // The first wait is dds.rematch_after_s, up to 40 % longer by id, so that a swarm that started together does not make them
-  // all again at once.
-  double rematch_first_s() const {
-    return config::rematch_after_s(cfg.dds) * (1.0 + 0.05 * (id % 9));
-  }
+  // The first wait is dds.rematch_after_s, up to 40 % longer by id, so that a swarm that started
+  // together does not make them all again at once.
+  double rematch_first_s() const { return config::rematch_after_s(cfg.dds) * (1.0 + 0.05 * (id % 9)); }
   dds::Rematch rm_perception, rm_decision, rm_status, rm_control, rm_weights, rm_export_out;
   std::map<uint32_t, dds::Rematch> rm_exports;
   uint64_t endpoints_remade = 0;
@@ -333,9 +333,12 @@ struct AgentNode::Impl {
     ++endpoints_remade;
     log("made the " + what + " again: it had not matched (" + std::to_string(endpoints_remade) + " so far)");
   }
+  double rematch_checked_s = -1;
   void rematch_endpoints() {
     if (config::rematch_after_s(cfg.dds) <= 0) return;
     const double t = seconds_since(t0);
+    if (t - rematch_checked_s < 1.0) return;  // once a second is enough, and not a cost per round
+    rematch_checked_s = t;
     if (rm_perception.due(perception_in->matched() > 0, t)) {
       perception_in = make_perception_reader();
       remade("perception reader");
@@ -757,12 +760,12 @@ struct AgentNode::Impl {
     char heard[320];
     std::snprintf(heard, sizeof heard,
                   "; exports heard %.2f per round over %llu rounds (scope %s by %s, %llu changes, %llu re-sent); "
-                  "%llu decisions re-sent; %d participants known, %llu endpoints made again",
+                  "%llu decisions re-sent; %llu endpoints made again; %d participants known",
                   rounds_run ? double(exports_heard()) / double(rounds_run) : 0.0,
                   static_cast<unsigned long long>(rounds_run), config::to_string(cfg.dds.export_scope).c_str(),
                   by_topic() ? "topic" : "partition", static_cast<unsigned long long>(scope_changes),
                   static_cast<unsigned long long>(exports_resent), static_cast<unsigned long long>(decisions_resent),
-                  participant->remote_participants(), static_cast<unsigned long long>(endpoints_remade));
+                  static_cast<unsigned long long>(endpoints_remade), participant->remote_participants());
     log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + "; peak RSS " +
         std::to_string(ru.ru_maxrss / 1024) + " MB" + heard);
     return 0;

@@ -184,6 +184,9 @@ struct LaunchConfig {
   std::string policy;           // eval: safetensors policy for the agents
   uint32_t max_restarts = 5;    // per agent (and learner, coordinator): restarts after a crash before the launch fails
   bool discovery_server = false;  // start fast-discovery-server at dds.server first (profile discovery-server)
+  // Agent processes are started start_batch at a time (0: all at once), start_gap_ms apart.
+  uint32_t start_batch = 0;
+  double start_gap_ms = 500.0;
 };
 
 // The whole configuration of a run.

@@ -175,9 +175,12 @@ struct CoordinatorApp::Impl {
   // Discovery-server profile: the status reader, the control writer and the link's endpoints are
   // made again when they should have matched and have not (dds/rematch.hpp).
   dds::Rematch rm_status_in{config::rematch_after_s(cfg.dds)}, rm_control{config::rematch_after_s(cfg.dds)};
+  double rematch_checked_s = 0;
   void remake_unmatched() {
     if (config::rematch_after_s(cfg.dds) <= 0 || inprocess()) return;
     const double t = dds::monotonic_s();
+    if (t - rematch_checked_s < 1.0) return;  // once a second: it looks at every agent's writer
+    rematch_checked_s = t;
     std::string made = link->remake_unmatched(t);
     auto add = [&made](const char* what) { made += std::string(made.empty() ? "" : ", ") + what; };
     if (rm_status_in.due(status_in->matched() > 0, t)) {

@@ -45,8 +45,11 @@ DdsSwarmLink::DdsSwarmLink(dds::Participant& p, std::unique_ptr<dds::Writer<Cont
 }
 
 std::unique_ptr<dds::Writer<Perception>> DdsSwarmLink::make_perception_writer(uint32_t agent) {
-  return per_agent_topics_ ? std::make_unique<dds::Writer<Perception>>(participant_, "", dds::agent_topic<Perception>(agent))
-                           : std::make_unique<dds::Writer<Perception>>(participant_, dds::perception_partition(agent));
+  // Over UDP, not data-sharing (idl/profiles/firl_profiles.xml, round traffic).
+  return per_agent_topics_ ? std::make_unique<dds::Writer<Perception>>(participant_, "", dds::agent_topic<Perception>(agent),
+                                                                       dds::Delivery::kTransport)
+                           : std::make_unique<dds::Writer<Perception>>(participant_, dds::perception_partition(agent), "",
+                                                                       dds::Delivery::kTransport);
 }
 
 std::unique_ptr<dds::Reader<Decision>> DdsSwarmLink::make_decision_reader() {

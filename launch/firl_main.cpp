@@ -224,6 +224,8 @@ launch::SwarmPlan plan_for(const config::Config& cfg, const std::string& dir, bo
   plan.agent_processes = agent_processes;
   plan.num_agents = cfg.world.num_agents();
   plan.max_restarts = cfg.launch.max_restarts;
+  plan.start_batch = cfg.launch.start_batch;
+  plan.start_gap_ms = cfg.launch.start_gap_ms;
   plan.security = cfg.dds.security.enabled;
   plan.discovery_server = discovery_server_command(cfg, dir);
   return plan;

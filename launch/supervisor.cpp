@@ -161,9 +161,12 @@ int Supervisor::run(const std::function<void()>& tick) {
     bool done = false;  // exited 0: told to shut down
   };
   std::vector<AgentSlot> agents(plan_.agent_processes ? plan_.num_agents : 0);
-  for (uint32_t i = 0; i < agents.size(); ++i)
+  for (uint32_t i = 0; i < agents.size() && !stop_; ++i) {
+    if (plan_.start_batch > 0 && i > 0 && i % plan_.start_batch == 0)
+      std::this_thread::sleep_for(std::chrono::microseconds(static_cast<int64_t>(plan_.start_gap_ms * 1000)));
     agents[i].child = std::make_unique<Child>(agent_argv(i), plan_.env, log_dir_ + "/agent_" + std::to_string(i) + ".log",
                                               "agent " + std::to_string(i));
+  }
   std::vector<std::string> ca = {plan_.bin_dir + "/firl-coordinator", "--config", cfg, "--mode",
                                  plan_.train ? "train" : "eval", "--out", plan_.out_dir};
   if (!plan_.agent_processes) ca.push_back("--inproc");

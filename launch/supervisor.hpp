@@ -24,6 +24,8 @@ struct SwarmPlan {
   bool agent_processes = true;            // false: the coordinator hosts the agents (--inproc)
   uint32_t num_agents = 25;
   uint32_t max_restarts = 5;              // per agent, and for the learner and the coordinator
+  uint32_t start_batch = 0;               // agents started at once (0: all), start_gap_ms apart
+  double start_gap_ms = 500.0;
   std::string policy;                     // eval: policy file for the coordinator to hand out
   std::string agent_policy;               // eval: override agent.policy (e.g. field-following)
   std::vector<std::string> coordinator_args;  // extra arguments (--episodes, --first-episode ...)

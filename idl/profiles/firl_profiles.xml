@@ -132,19 +132,22 @@
       </rtps>
     </participant>
 
-    <!-- Round traffic: perceptions reliable (heartbeats every 100 ms instead of 3 s, so that a
-         lost sample is repaired within a round's deadline), decisions best-effort; volatile. The
-         coordinator repairs a lost decision: it sends the perception again to each agent whose
-         decision has not come (after twice the time a round takes without loss, then at doubling
+    <!-- Round traffic: perceptions and decisions best-effort, volatile. The coordinator repairs
+         a lost perception or decision: it sends the perception again to each agent whose decision
+         has not come (after twice the time a round takes without loss, then at doubling
          intervals), and the agent answers a copy of a round it has decided with the same decision
          (agent/resend_schedule.hpp). Reliable decisions cost the agents' reliable writers'
          bookkeeping and an acknowledgement datagram each: 25 agents ran 171-181 rounds/s with both
          reliable, 188-197 with only perceptions so, and 225-227 best-effort both (session 17,
-         bench/HISTORY.md). Perceptions stay reliable: best-effort, at N = 200 through the server
-         one agent stopped receiving its perceptions mid-episode in 2 of 2 runs (its reader
-         matched; every later round then held it), not in the reliable run.
-         Perceptions and exports are bounded, unkeyed types (idl/firl.idl), so between
-         processes of one host Fast DDS delivers them by data-sharing (its default, AUTO): the
+         bench/HISTORY.md). Perceptions go over the transports (UDP), not data-sharing
+         (dds::Delivery::kTransport in code): best-effort by data-sharing, at N = 200 through the
+         server one agent stopped receiving its perceptions mid-episode in 2 of 2 runs (its reader
+         matched; every later round then held it; session 17). Reliable by data-sharing, each
+         perception cost two acknowledgement datagrams. Best-effort over UDP: 100 agents 30.1 / 30.2
+         rounds/s against 26.7 / 28.3, 25 agents 249.6 / 252.7 against 245.3 / 238.7 (session 18).
+         Exports and decisions are bounded, unkeyed types (idl/firl.idl), so between
+         processes of one host Fast DDS delivers them by data-sharing (its default, AUTO; exports
+         on a topic per agent go over the transports, dds::Delivery): the
          writer's samples sit in a pool in shared memory (/dev/shm/fast_datasharing_*) that its
          readers map, and a write notifies them instead of sending one UDP datagram to each.
          A writer's pool holds its history (max_samples) plus extra_samples, and is reused as a
@@ -160,12 +163,11 @@
          Readers on other hosts, the recorder's readers and every endpoint under DDS-Security
          (data-sharing off in code) get the same samples over the transports. -->
     <data_writer profile_name="firl/perception">
-      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
-      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>4</max_samples><max_instances>1</max_instances><max_samples_per_instance>4</max_samples_per_instance><extra_samples>28</extra_samples></resourceLimitsQos></topic>
     </data_writer>
     <data_reader profile_name="firl/perception">
-      <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+      <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4096</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>1</max_instances><max_samples_per_instance>16384</max_samples_per_instance></resourceLimitsQos></topic>
     </data_reader>
     <!-- Exports: each agent writes in a partition of its own, and readers move between partitions

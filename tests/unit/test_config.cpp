@@ -75,6 +75,7 @@ TEST(Config, BadValuesAreRejectedWithWhatIsAllowed) {
             std::string::npos);
   EXPECT_NE(error_of("dds:\n  export_margin: -1\n").find("key 'export_margin'"), std::string::npos);
   EXPECT_NE(error_of("dds:\n  rematch_after_s: -5\n").find("key 'rematch_after_s'"), std::string::npos);
+  EXPECT_NE(error_of("launch:\n  start_gap_ms: -1\n").find("key 'start_gap_ms'"), std::string::npos);
   EXPECT_NE(error_of("dds:\n  export_slack: -2\n").find("key 'export_slack'"), std::string::npos);
   EXPECT_NE(error_of("dds:\n  scope_by: cell\n").find("t.yaml:2: key 'scope_by': expected one of auto|partition|topic, got 'cell'"),
             std::string::npos);
@@ -142,6 +143,10 @@ TEST(Config, YamlRoundTripKeepsEveryValue) {
   EXPECT_EQ(load_string(to_yaml(load_string("dds: {export_scope: all, export_margin: 40}\n"))).dds.export_margin, 40.0);
   EXPECT_EQ(d.dds.export_slack, 8u);
   EXPECT_EQ(load_string(to_yaml(load_string("dds: {export_slack: 2}\n"))).dds.export_slack, 2u);
+  EXPECT_EQ(load_string(to_yaml(load_string("dds: {rematch_after_s: 45}\n"))).dds.rematch_after_s, 45.0);
+  const Config paced = load_string(to_yaml(load_string("launch: {start_batch: 25, start_gap_ms: 250}\n")));
+  EXPECT_EQ(paced.launch.start_batch, 25u);
+  EXPECT_EQ(paced.launch.start_gap_ms, 250.0);
   EXPECT_EQ(d.dds.scope_by, ScopeBy::kAuto);
   EXPECT_EQ(load_string(to_yaml(load_string("dds: {scope_by: topic}\n"))).dds.scope_by, ScopeBy::kTopic);
   EXPECT_EQ(d.learner.blas_kernels, "auto");
