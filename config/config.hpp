@@ -152,6 +152,9 @@ struct DdsConfig {
                                        // agents at 10 m/s close 50 m in 2.5 rounds, time to re-match
                                        // (100 agents through the server: 27.9 rounds/s against 21.9
                                        // with 100 m, 26.4 with 35 m; bench/HISTORY.md, session 18)
+  double export_lead_ms = 30.0;        // with a topic per agent: see export_reach(c, round_ms); 0: off
+                                       // (through the server: 25 agents 181.3 / 185.0 rounds/s against
+                                       // 174.8 / 162.7 without, 50 agents 94.2 against 86.4, 100 the same)
   uint32_t export_slack = 8;           // subscriptions an agent keeps beyond those it wants before it
                                        // narrows its scope (agent/export_scope.hpp)
   ScopeBy scope_by = ScopeBy::kAuto;   // per_agent_topics() resolves auto
@@ -241,6 +244,11 @@ bool per_agent_topics(const DdsConfig& d);
 // dds.export_scope radio: the distance within which an agent listens to others' exports, metres
 // (the coordinator's scope for each round, and an agent's guess before round 0).
 inline double export_reach(const Config& c) { return c.world.comm_range + c.dds.export_margin; }
+// The reach for a round of the coordinator, at `round_ms` a round (its recent median; 0:
+// unknown). With a topic per agent a new neighbour's reader matches through the discovery
+// server, which takes wall time, not rounds: the margin then also covers what two agents at top
+// speed close in dds.export_lead_ms at that pace, up to another comm_range.
+double export_reach(const Config& c, double round_ms);
 // The first wait before an unmatched endpoint is made again (dds/rematch.hpp): dds.rematch_after_s
 // with the discovery-server profile, else 0 (never: simple discovery retries by itself).
 inline double rematch_after_s(const DdsConfig& d) {

@@ -2,6 +2,7 @@
 // value and what is allowed; unknown keys are errors, never silently ignored.
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <fstream>
@@ -299,6 +300,7 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
   dds.choice<ExportScope>("export_scope", cfg.dds.export_scope,
                           {{"radio", ExportScope::kRadio}, {"all", ExportScope::kAll}});
   dds.nonneg("export_margin", cfg.dds.export_margin);
+  dds.nonneg("export_lead_ms", cfg.dds.export_lead_ms);
   dds.integer("export_slack", cfg.dds.export_slack, 0, 100000);
   dds.nonneg("rematch_after_s", cfg.dds.rematch_after_s);
   dds.choice<ScopeBy>("scope_by", cfg.dds.scope_by,
@@ -431,6 +433,16 @@ std::string to_string(ScopeBy s) {
   }
   return "?";
 }
+double export_reach(const Config& c, double round_ms) {
+  double margin = c.dds.export_margin;
+  if (per_agent_topics(c.dds) && round_ms > 0 && c.dds.export_lead_ms > 0 && !c.world.speeds.empty()) {
+    const double top = *std::max_element(c.world.speeds.begin(), c.world.speeds.end());
+    const double closing_per_round = 2 * top * c.world.dt;  // metres
+    margin = std::max(margin, std::min(c.world.comm_range, closing_per_round * c.dds.export_lead_ms / round_ms));
+  }
+  return c.world.comm_range + margin;
+}
+
 bool per_agent_topics(const DdsConfig& d) {
   return d.scope_by == ScopeBy::kTopic || (d.scope_by == ScopeBy::kAuto && d.profile == Profile::kDiscoveryServer);
 }
@@ -548,6 +560,7 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "test_drop_percent" << YAML::Value << c.dds.test_drop_percent;
   e << YAML::Key << "export_scope" << YAML::Value << to_string(c.dds.export_scope);
   e << YAML::Key << "export_margin" << YAML::Value << c.dds.export_margin;
+  e << YAML::Key << "export_lead_ms" << YAML::Value << c.dds.export_lead_ms;
   e << YAML::Key << "export_slack" << YAML::Value << c.dds.export_slack;
   e << YAML::Key << "rematch_after_s" << YAML::Value << c.dds.rematch_after_s;
   e << YAML::Key << "scope_by" << YAML::Value << to_string(c.dds.scope_by);

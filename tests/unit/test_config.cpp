@@ -243,3 +243,21 @@ TEST(Config, ScopeByAutoFollowsTheProfile) {
   EXPECT_FALSE(per_agent_topics(load_string("dds: {profile: discovery-server, scope_by: partition}\n").dds));
   EXPECT_TRUE(per_agent_topics(load_string("dds: {scope_by: topic}\n").dds));
 }
+
+// The export reach widens with fast rounds only with a topic per agent, and by at most comm_range.
+TEST(Config, ExportReachCoversTheLeadTimeWithATopicPerAgent) {
+  Config topic = load_string("dds: {profile: discovery-server, export_margin: 50, export_lead_ms: 30}\n");
+  ASSERT_TRUE(per_agent_topics(topic.dds));
+  // Top speed 10 m/s, dt 1 s: two agents close 20 m a round.
+  EXPECT_DOUBLE_EQ(export_reach(topic, 0.0), 350.0);    // pace unknown: the margin
+  EXPECT_DOUBLE_EQ(export_reach(topic, 33.0), 350.0);   // 30 ms is under a round: the margin
+  EXPECT_DOUBLE_EQ(export_reach(topic, 6.0), 400.0);    // 5 rounds: 100 m
+  EXPECT_DOUBLE_EQ(export_reach(topic, 0.5), 600.0);    // 60 rounds: capped at comm_range
+  topic.dds.export_lead_ms = 0;
+  EXPECT_DOUBLE_EQ(export_reach(topic, 6.0), 350.0);    // off
+  const Config partition = load_string("dds: {export_margin: 50, export_lead_ms: 30}\n");
+  ASSERT_FALSE(per_agent_topics(partition.dds));
+  EXPECT_DOUBLE_EQ(export_reach(partition, 6.0), 350.0);
+  EXPECT_EQ(load_string(to_yaml(topic)).dds.export_lead_ms, 0.0);
+  EXPECT_NE(error_of("dds:\n  export_lead_ms: -1\n").find("key 'export_lead_ms'"), std::string::npos);
+}
