@@ -177,9 +177,9 @@ struct AgentNode::Impl {
     return n;
   }
 
-  // The round this agent took last and, once it has decided it, the decision. Decisions are
-  // best-effort: the coordinator sends a round's perception again to an agent whose decision has
-  // not come (coordinator/swarm_link.cpp). A copy of a decided round is answered with
+  // The round this agent took last and, once it has decided it, the decision. Perceptions and
+  // decisions are best-effort: the coordinator sends a round's perception again to an agent whose
+  // decision has not come (coordinator/swarm_link.cpp). A copy of a decided round is answered with
   // the same decision again; one of the round in progress is dropped (its decision is coming).
   struct RoundKey {
     uint64_t run = 0;
@@ -339,26 +339,21 @@ struct AgentNode::Impl {
     const double t = seconds_since(t0);
     if (t - rematch_checked_s < 1.0) return;  // once a second is enough, and not a cost per round
     rematch_checked_s = t;
-    if (rm_perception.due(perception_in->matched() > 0, t)) {
-      perception_in = make_perception_reader();
-      remade("perception reader");
-    }
-    if (rm_decision.due(decision_out->matched() > 0, t)) {
-      decision_out = std::make_unique<dds::Writer<Decision>>(*participant);
-      remade("decision writer");
-    }
-    if (rm_status.due(status_out->matched() > 0, t)) {
-      status_out = std::make_unique<dds::Writer<Status>>(*participant);
-      remade("status writer");
-    }
-    if (rm_control.due(control_in->matched() > 0, t)) {
-      control_in = std::make_unique<dds::Reader<Control>>(*participant, &signal);
-      remade("control reader");
-    }
-    if (learner_expected && rm_weights.due(weights_in->matched() > 0, t)) {
-      weights_in = std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal);
-      remade("weights reader");
-    }
+    auto remake = [&](dds::Rematch& rm, auto& endpoint, auto make, const char* what) {
+      if (!rm.due(endpoint->matched() > 0, t)) return;
+      endpoint = make();
+      remade(what);
+    };
+    remake(rm_perception, perception_in, [&] { return make_perception_reader(); }, "perception reader");
+    remake(rm_decision, decision_out, [&] { return std::make_unique<dds::Writer<Decision>>(*participant); },
+           "decision writer");
+    remake(rm_status, status_out, [&] { return std::make_unique<dds::Writer<Status>>(*participant); },
+           "status writer");
+    remake(rm_control, control_in, [&] { return std::make_unique<dds::Reader<Control>>(*participant, &signal); },
+           "control reader");
+    if (learner_expected)
+      remake(rm_weights, weights_in, [&] { return std::make_unique<dds::Reader<WeightsMsg>>(*participant, &signal); },
+             "weights reader");
     if (!by_topic()) return;
     bool any_heard = false;
     for (auto& [u, r] : export_readers) {

@@ -45,9 +45,14 @@ class ResendSchedule {
   // The wait before the first re-send.
   int first_ms() const {
     if (samples_.empty()) return min_ms_;
+    return std::clamp(static_cast<int>(2 * median_ms()), min_ms_, max_ms_);
+  }
+  // The median of the last kWindow periods (or durations given), ms; 0 before the first.
+  double median_ms() const {
+    if (samples_.empty()) return 0.0;
     std::vector<double> v = samples_;
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return std::clamp(static_cast<int>(2 * v[v.size() / 2]), min_ms_, max_ms_);
+    return v[v.size() / 2];
   }
   // The wait after a re-send that waited `previous_ms`.
   int next_ms(int previous_ms) const { return std::min(2 * previous_ms, max_ms_); }

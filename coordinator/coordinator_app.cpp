@@ -23,6 +23,7 @@
 #include "coordinator/world.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/rematch.hpp"
+#include "agent/resend_schedule.hpp"
 #include "policy/policy_weights.hpp"
 
 namespace firl::coordinator {
@@ -97,22 +98,12 @@ struct CoordinatorApp::Impl {
   // subscribes to just their exports (agent processes only; in-process agents share memory).
   // The margin widens when rounds are fast (config::export_reach(c, round_ms)), by the median
   // period of the last rounds of this episode or, at its start, of the last episode.
-  std::vector<double> round_periods_ms;  // newest last, at most 16
-  std::optional<Clock::time_point> last_scoped;
-  void scope_exports(std::vector<Perception>& perceptions, bool episode_start) {
-    if (inproc != nullptr || cfg.dds.export_scope != config::ExportScope::kRadio) return;
-    const auto now = Clock::now();
-    if (!episode_start && last_scoped) {
-      if (round_periods_ms.size() == 16) round_periods_ms.erase(round_periods_ms.begin());
-      round_periods_ms.push_back(std::chrono::duration<double, std::milli>(now - *last_scoped).count());
-    }
-    last_scoped = now;
-    double round_ms = 0;
-    if (!round_periods_ms.empty()) {
-      std::vector<double> v = round_periods_ms;
-      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-      round_ms = v[v.size() / 2];
-    }
+  agent::ResendSchedule round_pace;
+  void scope_exports(std::vector<Perception>& perceptions) {
+    if (inproc != nullptr || cfg.dds.export_scope != config::ExportScope::kRadio || perceptions.empty()) return;
+    round_pace.round_started(perceptions[0].episode, perceptions[0].round,
+                             std::chrono::duration<double, std::milli>(Clock::now().time_since_epoch()).count());
+    const double round_ms = round_pace.median_ms();
     std::vector<Vec2> at(perceptions.size());
     for (size_t i = 0; i < at.size(); ++i) at[i] = perceptions[i].position;
     auto reach = world::radius_neighbours(at, config::export_reach(cfg, round_ms));
@@ -597,7 +588,7 @@ struct CoordinatorApp::Impl {
           perceptions[i].run = run_id;
           perceptions[i].min_policy_version = deterministic ? min_version : 0;
         }
-        scope_exports(perceptions, r == 0);
+        scope_exports(perceptions);
         refresh_inproc_weights(deterministic ? min_version : 0);
         // Decide
         const auto round_t0 = Clock::now();

@@ -160,9 +160,9 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
     const auto now = std::chrono::steady_clock::now();
     if (now >= deadline) break;
     if (now < repair_at) continue;
-    // Decisions are best-effort: send this round's perception again to each agent not heard
-    // from. One that has decided answers with its decision again; one that is waiting for its
-    // neighbours drops it.
+    // Perceptions and decisions are best-effort: send this round's perception again to each
+    // agent not heard from. One that has decided answers with its decision again; one that is
+    // waiting for its neighbours drops it.
     {
       std::lock_guard<std::mutex> lk(inbox_mu_);
       repairing_ = true;
