@@ -363,7 +363,16 @@ struct AgentNode::Impl {
   }
   std::unique_ptr<dds::Reader<Export>> make_neighbour_reader(uint32_t u) {
     return std::make_unique<dds::Reader<Export>>(*participant, nullptr, [this](Export&& e) { on_export(std::move(e)); },
-                                                 1000, "", dds::agent_topic<Export>(u), dds::Delivery::kTransport);
+                                                 1000, "", dds::agent_topic<Export>(u), dds::Delivery::kTransport,
+                                                 export_recipient());
+  }
+  // Exports only to the agents in range (dds/recipient_filter.hpp): with the radio's scope, in
+  // synchronous rounds (a free-running agent's export outlives the perception that named them).
+  bool filters_exports() const {
+    return cfg.dds.filter_exports && cfg.dds.export_scope == config::ExportScope::kRadio && !opt.asynchronous;
+  }
+  std::optional<uint32_t> export_recipient() const {
+    return filters_exports() ? std::optional<uint32_t>(id) : std::nullopt;
   }
 
   // Discovery-server profile: an endpoint that should have matched and has not is made again
@@ -460,7 +469,8 @@ struct AgentNode::Impl {
   std::unique_ptr<dds::Reader<Export>> make_export_reader() {
     const bool all = cfg.dds.export_scope == config::ExportScope::kAll;
     return std::make_unique<dds::Reader<Export>>(*participant, nullptr, [this](Export&& e) { on_export(std::move(e)); },
-                                                 100000, all ? dds::kAllExports : dds::kNoExports);
+                                                 100000, all ? dds::kAllExports : dds::kNoExports, "",
+                                                 dds::Delivery::kAuto, export_recipient());
   }
 
   // Swaps in new weights between rounds; a bad message is logged and the current policy kept.
@@ -699,6 +709,10 @@ struct AgentNode::Impl {
       return;
     }
     taken = RoundKey{p.run, p.episode, p.round};
+    // For the neighbours in range (the agents whose perceptions name this one); more than the
+    // type holds: for everyone.
+    if (filters_exports() && p.neighbours.size() <= dds::kMaxRecipients)
+      for (const auto& n : p.neighbours) e.recipients.push_back(n.id);
     if (p.min_policy_version > 0) learner_expected = true;
     decided.reset();
     scope_exports(p);

@@ -20,6 +20,7 @@
 #   FIRL_BENCH_SCOPE_BY  auto (default: topic with the discovery server, else partition) | partition
 #                        | topic: dds.scope_by, per-agent traffic in a partition of one topic or on
 #                        a topic of its own per agent
+#   FIRL_BENCH_DDS       more dds keys for every run, e.g. "filter_exports: false" (an A/B)
 # The world is the case study's lattice (200 m cells), grown with N (5x5, 5x10, 10x10, 10x20),
 # so density is the same at every N.
 set -euo pipefail
@@ -60,7 +61,7 @@ run_one() {  # n mode profile scope
   rows=$(awk -v n="$n" 'BEGIN {r = int(sqrt(n)); while (n % r) r--; print r}'); cols=$(( n / rows ))
   domain=$((domain + 1))
   local dir="$OUT/n${n}_${mode}_${profile}_${scope}"; mkdir -p "$dir"
-  local dds="export_scope: $scope, scope_by: $SCOPE_BY, profile: $profile"
+  local dds="export_scope: $scope, scope_by: $SCOPE_BY, profile: $profile${FIRL_BENCH_DDS:+, $FIRL_BENCH_DDS}"
   local server=""
   if [[ $profile == discovery-server ]]; then  # firl launch starts the server (held to 127.0.0.1)
     dds+=", server: \"127.0.0.1:$(( 12000 + domain ))\", interfaces: [127.0.0.1]"

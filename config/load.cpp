@@ -301,6 +301,7 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
                           {{"radio", ExportScope::kRadio}, {"all", ExportScope::kAll}});
   dds.nonneg("export_margin", cfg.dds.export_margin);
   dds.nonneg("export_lead_ms", cfg.dds.export_lead_ms);
+  dds.boolean("filter_exports", cfg.dds.filter_exports);
   dds.integer("export_slack", cfg.dds.export_slack, 0, 100000);
   dds.nonneg("rematch_after_s", cfg.dds.rematch_after_s);
   dds.choice<ScopeBy>("scope_by", cfg.dds.scope_by,
@@ -565,6 +566,7 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "export_scope" << YAML::Value << to_string(c.dds.export_scope);
   e << YAML::Key << "export_margin" << YAML::Value << c.dds.export_margin;
   e << YAML::Key << "export_lead_ms" << YAML::Value << c.dds.export_lead_ms;
+  e << YAML::Key << "filter_exports" << YAML::Value << c.dds.filter_exports;
   e << YAML::Key << "export_slack" << YAML::Value << c.dds.export_slack;
   e << YAML::Key << "rematch_after_s" << YAML::Value << c.dds.rematch_after_s;
   e << YAML::Key << "scope_by" << YAML::Value << to_string(c.dds.scope_by);

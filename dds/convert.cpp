@@ -62,6 +62,7 @@ void to_wire(const Export& in, msg::Export& out) {
   out.theta_x(in.theta.x);
   out.theta_y(in.theta.y);
   out.features(bounded(in.features, kMaxFeatures, "export.features", in.agent_id));
+  out.recipients(bounded(in.recipients, kMaxRecipients, "export.recipients", in.agent_id));
 }
 void from_wire(const msg::Export& in, Export& out) {
   out.agent_id = in.agent_id();
@@ -74,6 +75,7 @@ void from_wire(const msg::Export& in, Export& out) {
   out.distance = in.distance();
   out.theta = {in.theta_x(), in.theta_y()};
   out.features = in.features();
+  out.recipients = in.recipients();
 }
 
 void to_wire(const Decision& in, msg::Decision& out) {

@@ -11,6 +11,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/rtps/common/InstanceHandle.h>
 
@@ -21,10 +22,13 @@
 #include <set>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "dds/participant.hpp"
+#include "dds/recipient_filter.hpp"
 #include "dds/topics.hpp"
 
 namespace firl::dds {
@@ -129,6 +133,7 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     if (writer_ == nullptr) throw DdsError(detail::qos_error("writer", Traits::kName));
   }
   ~Writer() override {
+    FilterGate::OwnCalls own;  // deletes the writer's filters: nothing writes with them now
     if (writer_ != nullptr) publisher_->delete_datawriter(writer_);
     if (own_publisher_ != nullptr) participant_.get()->delete_publisher(own_publisher_);
   }
@@ -146,11 +151,13 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     to_wire(m, wire);
     bool ok = false;
     const auto t0 = std::chrono::steady_clock::now();
+    if constexpr (kFiltered) FilterGate::instance().begin_write();
     try {
       ok = writer_->write(&wire);
     } catch (const std::exception&) {
       ok = false;
     }
+    if constexpr (kFiltered) FilterGate::instance().end_write();
     if (std::chrono::steady_clock::now() - t0 >= std::chrono::duration<double>(kSlowWriteS)) ++process_writes().slow;
     if (ok) ++counters_.messages;
     else ++process_writes().failed;
@@ -171,9 +178,12 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
                               const eprosima::fastdds::dds::PublicationMatchedStatus& s) override {
     matched_with_.on_match(s.last_subscription_handle, s.current_count_change);
     counters_.matched.store(s.current_count);
+    if constexpr (kFiltered) FilterGate::instance().change_made();
   }
 
  private:
+  // Readers of exports may filter them by recipient: writes keep off the filters while they change.
+  static constexpr bool kFiltered = std::is_same_v<M, Export>;
   Participant& participant_;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Publisher* own_publisher_ = nullptr;
@@ -190,14 +200,29 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   using Callback = std::function<void(M&&)>;
 
   // `partition` (optional): the reader gets a subscriber of its own in that DDS partition.
-  // (Partitions, not content filters, scope per-agent traffic: Fast DDS 2.9's SQL filters need
+  // (Partitions, not SQL content filters, scope per-agent traffic: Fast DDS 2.9's SQL filters need
   // TypeObjects, cost the writer a core at 25 agents, and TypeObjects crash fast-discovery-server.)
-  // `topic_name` (optional): as for the Writer.
+  // `topic_name` (optional): as for the Writer. `recipient` (optional, exports only): the reader
+  // is agent `recipient`'s, and writers send it only the exports that name it (recipient_filter.hpp).
   Reader(Participant& p, Signal* signal = nullptr, Callback callback = nullptr, size_t max_queue = 100000,
-         const std::string& partition = "", const std::string& topic_name = "", Delivery delivery = Delivery::kAuto)
+         const std::string& partition = "", const std::string& topic_name = "", Delivery delivery = Delivery::kAuto,
+         std::optional<uint32_t> recipient = std::nullopt)
       : participant_(p), signal_(signal), callback_(std::move(callback)), max_queue_(max_queue) {
     namespace fdds = eprosima::fastdds::dds;
-    fdds::Topic* topic = p.topic(topic_name.empty() ? Traits::kName : topic_name, new typename Traits::PubSub());
+    const std::string name = topic_name.empty() ? Traits::kName : topic_name;
+    fdds::Topic* topic = p.topic(name, new typename Traits::PubSub());
+    fdds::TopicDescription* description = topic;
+    if (recipient) {
+      // A name of its own per reader: a reader made again may be made before the old one goes.
+      static std::atomic<uint64_t> made{0};
+      FilterGate::OwnCalls own;
+      const std::string expression = recipient_filter_expression(*recipient);
+      filtered_ = p.get()->create_contentfilteredtopic(name + "/for/" + expression + "/" + std::to_string(made++),
+                                                       topic, expression, {}, kRecipientFilterClass);
+      if (filtered_ == nullptr)
+        throw DdsError("cannot create the recipient filter of agent " + expression + " on topic " + name);
+      description = filtered_;
+    }
     subscriber_ = p.subscriber();
     if (!partition.empty()) subscriber_ = own_subscriber_ = p.create_partition_subscriber(partition, Traits::kName);
     fdds::DataReaderQos qos;
@@ -205,13 +230,21 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       throw DdsError(std::string("no data_reader profile '") + Traits::kName + "' in the DDS profiles");
     if (p.secure() || delivery == Delivery::kTransport) qos.data_sharing().off();
-    reader_ = subscriber_->create_datareader(topic, qos, this, fdds::StatusMask::all());
-    if (reader_ == nullptr) throw DdsError(detail::qos_error("reader", Traits::kName));
+    reader_ = subscriber_->create_datareader(description, qos, this, fdds::StatusMask::all());
+    if (reader_ == nullptr) {
+      FilterGate::OwnCalls own;
+      if (filtered_ != nullptr) p.get()->delete_contentfilteredtopic(filtered_);
+      throw DdsError(detail::qos_error("reader", Traits::kName));
+    }
   }
   ~Reader() override {
     if (reader_ != nullptr) {
       reader_->set_listener(nullptr);
       subscriber_->delete_datareader(reader_);
+    }
+    if (filtered_ != nullptr) {
+      FilterGate::OwnCalls own;
+      participant_.get()->delete_contentfilteredtopic(filtered_);
     }
     if (own_subscriber_ != nullptr) participant_.get()->delete_subscriber(own_subscriber_);
   }
@@ -296,6 +329,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   eprosima::fastdds::dds::Subscriber* own_subscriber_ = nullptr;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  eprosima::fastdds::dds::ContentFilteredTopic* filtered_ = nullptr;
   std::mutex mu_;
   std::deque<M> queue_;
   EndpointCounters counters_;

@@ -1,5 +1,6 @@
 #include "dds/participant.hpp"
 
+#include "dds/recipient_filter.hpp"
 #include "dds/security.hpp"
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -253,10 +254,15 @@ Participant::Participant(const config::DdsConfig& cfg, const std::string& name, 
                                       : " and DDS-Security as '" + identity_ + "' (Fast DDS's log above says why)"));
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (publisher_ == nullptr || subscriber_ == nullptr) {
+  // Every participant can filter exports by recipient, as a writer and as a reader.
+  const bool filters = participant_->register_content_filter_factory(kRecipientFilterClass, &recipient_filter_factory()) ==
+                       ReturnCode_t::RETCODE_OK;
+  if (publisher_ == nullptr || subscriber_ == nullptr || !filters) {
+    FilterGate::OwnCalls own;
     participant_->delete_contained_entities();
     factory->delete_participant(participant_);
-    throw DdsError("cannot create DDS publisher/subscriber for participant '" + name + "'");
+    throw DdsError("cannot create DDS publisher/subscriber" + std::string(filters ? "" : " (or register the recipient filter)") +
+                   " for participant '" + name + "'");
   }
 }
 
@@ -268,6 +274,7 @@ std::string Participant::describe() const {
 
 Participant::~Participant() {
   if (participant_ == nullptr) return;
+  FilterGate::OwnCalls own;  // deletes every writer's and reader's filters, from this thread
   participant_->delete_contained_entities();
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }

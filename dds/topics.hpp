@@ -42,6 +42,7 @@ FIRL_TOPIC(Status, Status, "firl/status")
 inline constexpr size_t kMaxNeighbours = 1024;  // Perception.neighbours and Perception.nearby
 inline constexpr size_t kMaxFeatures = 64;      // Export.features, Decision.features
 inline constexpr size_t kMaxQValues = 1024;     // Decision.q_values: one per action
+inline constexpr size_t kMaxRecipients = 128;   // Export.recipients (an agent with more neighbours names none: for all)
 
 struct WireBoundError : std::length_error {
   using std::length_error::length_error;

@@ -6,3 +6,5 @@ firl_integration_test(test_dds_exchange SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_d
 add_dependencies(test_dds_exchange dds_probe)
 firl_integration_test(test_dds_matches SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_dds_matches.cpp
                       LIBS firl_process firl_dds)
+firl_integration_test(test_dds_filter SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_dds_filter.cpp
+                      LIBS firl_process firl_dds)

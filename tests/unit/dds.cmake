@@ -4,3 +4,5 @@ firl_unit_test(test_wire_bounds SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_wire_boun
 firl_unit_test(test_rematch SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_rematch.cpp LIBS firl_dds)
 # Whom an endpoint is matched with, and how an agent's heartbeat names its coordinators (no DDS traffic).
 firl_unit_test(test_links SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_links.cpp LIBS firl_dds)
+# The recipient filter's reading of serialized exports and its factory (dds/recipient_filter.hpp; no DDS traffic).
+firl_unit_test(test_recipient_filter SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_recipient_filter.cpp LIBS firl_dds)

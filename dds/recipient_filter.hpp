@@ -1,0 +1,95 @@
+// Exports sent only to the agents they are for: a Fast DDS content filter of firl's own class.
+//
+// An agent listens to the exports of every agent its radio reaches plus a margin (the scope:
+// Perception.nearby), so that a neighbour's reader has matched before that neighbour comes into
+// range. Only those in range (Perception.neighbours, the same set on both sides: the radio is a
+// distance) use the export of a round. So each export names its recipients (Export.recipients),
+// and an agent's export readers subscribe through a content-filtered topic of class
+// kRecipientFilterClass whose expression is the agent's id. Fast DDS 2.9 hands the filter to the
+// writer with the reader's discovery data, and a writer whose participant has the factory
+// registered (every firl participant) evaluates it per reader before it sends: a reader in the
+// margin stays matched and is sent nothing. Readers without the filter (the recorder, the
+// coordinator's traces, the viewer) hear every export.
+//
+// Not Fast DDS's SQL filters (dropped in an early session): they need TypeObjects, which crash
+// fast-discovery-server, and they cost the writer a core at 25 agents. This one reads the
+// recipients straight out of the serialized payload.
+#pragma once
+
+#include <fastdds/dds/topic/IContentFilterFactory.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace firl::dds {
+
+inline constexpr const char* kRecipientFilterClass = "FIRL_RECIPIENT";
+
+// The filter expression of agent `id`'s readers: its id in decimal.
+std::string recipient_filter_expression(uint32_t id);
+
+// Whether a serialized msg::Export (CDR with its 4-byte encapsulation header, either endianness)
+// is for agent `id`: true when its recipients name it or are empty (for everyone), and when the
+// bytes do not parse as an Export (the reader's own deserialisation then decides, and says so).
+bool export_is_for(const uint8_t* data, size_t length, uint32_t id);
+
+// Makes the filters of kRecipientFilterClass. The type must be firl::msg::Export and the
+// expression a decimal agent id (else RETCODE_BAD_PARAMETER: the reader is not made). Stateless;
+// one instance serves every participant of the process.
+class RecipientFilterFactory : public eprosima::fastdds::dds::IContentFilterFactory {
+ public:
+  ReturnCode_t create_content_filter(const char* filter_class_name, const char* type_name,
+                                     const eprosima::fastdds::dds::TopicDataType* data_type,
+                                     const char* filter_expression, const ParameterSeq& filter_parameters,
+                                     eprosima::fastdds::dds::IContentFilter*& filter_instance) override;
+  ReturnCode_t delete_content_filter(const char* filter_class_name,
+                                     eprosima::fastdds::dds::IContentFilter* filter_instance) override;
+  // Filters made and not yet deleted, in every participant of the process: one per reader that
+  // filters, and one in each writer matched with such a reader that filters for it.
+  static size_t live_filters();
+};
+
+RecipientFilterFactory& recipient_filter_factory();
+
+// Keeps a write off a writer's filters while Fast DDS changes them.
+//
+// Fast DDS 2.9 keeps a writer's filters in a map that its discovery thread changes (a reader
+// matched or unmatched: the factory makes or deletes that reader's filter, then the map gains or
+// loses its entry) without the writer's lock, under which write() walks the same map: a race
+// (fixed upstream only for removals, in 3.0). Both sides pass through firl's code, in order:
+// the factory's call, the map's change, then the writer's matched-status callback. So the factory
+// (for a writer, in a DDS thread) waits until no write is under way and marks a change pending;
+// the callback clears it; a write waits while one is pending. Each wait gives up after kWaitMs,
+// so an order other than that one costs a wait, never a deadlock (counted in expired()).
+class FilterGate {
+ public:
+  static constexpr int kWaitMs = 50;
+  static FilterGate& instance();
+
+  // Around DataWriter::write of an export.
+  void begin_write();
+  void end_write();
+  // The factory is about to make or delete a writer's filter: the map changes next.
+  void change_coming();
+  // An export writer's matched-status callback: the change is made.
+  void change_made();
+  // Waits that gave up (a pending change with no callback after it, or a write that would not end).
+  uint64_t expired() const;
+
+  // Marks this thread's calls into Fast DDS as firl's own (a reader's filtered topic made or
+  // deleted, a writer or participant deleted): the factory's calls then change no writer's map
+  // that a write could be walking, and are not gated.
+  class OwnCalls {
+   public:
+    OwnCalls();
+    ~OwnCalls();
+    OwnCalls(const OwnCalls&) = delete;
+    OwnCalls& operator=(const OwnCalls&) = delete;
+   private:
+    bool was_;
+  };
+  static bool own_call();
+};
+
+}  // namespace firl::dds
