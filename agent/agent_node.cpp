@@ -709,10 +709,9 @@ struct AgentNode::Impl {
       return;
     }
     taken = RoundKey{p.run, p.episode, p.round};
-    // For the neighbours in range (the agents whose perceptions name this one); more than the
-    // type holds: for everyone.
-    if (filters_exports() && p.neighbours.size() <= dds::kMaxRecipients)
-      for (const auto& n : p.neighbours) e.recipients.push_back(n.id);
+    // For the agents that may use it: this round's neighbours and the next one's (Perception::
+    // audience); more than the type holds, or none given: for everyone.
+    if (filters_exports() && p.audience.size() <= dds::kMaxRecipients) e.recipients = p.audience;
     if (p.min_policy_version > 0) learner_expected = true;
     decided.reset();
     scope_exports(p);

@@ -254,6 +254,10 @@ inline double export_reach(const Config& c) { return c.world.comm_range + c.dds.
 // server, which takes wall time, not rounds: the margin then also covers what two agents at top
 // speed close in dds.export_lead_ms at that pace, up to another comm_range.
 double export_reach(const Config& c, double round_ms);
+// The distance within which an agent may use another's export of a round (dds.filter_exports
+// sends it only there): comm_range + what two agents at top speed close in one round, metres. A
+// round's Γ runs on the previous round's exports of this round's neighbours.
+double export_audience(const Config& c);
 // The agents `firl launch` starts at a time: launch.start_batch when set; else 25 with the
 // discovery-server profile (200 agents at once overran the server in 6 runs of 10, in batches of
 // 25 none of 7 did, 50 were slower; bench/HISTORY.md, session 19) and all at once with the others

@@ -448,6 +448,11 @@ double export_reach(const Config& c, double round_ms) {
   return c.world.comm_range + margin;
 }
 
+double export_audience(const Config& c) {
+  const double top = c.world.speeds.empty() ? 0.0 : *std::max_element(c.world.speeds.begin(), c.world.speeds.end());
+  return c.world.comm_range + 2 * std::max(0.0, top) * c.world.dt;
+}
+
 bool per_agent_topics(const DdsConfig& d) {
   return d.scope_by == ScopeBy::kTopic || (d.scope_by == ScopeBy::kAuto && d.profile == Profile::kDiscoveryServer);
 }

@@ -32,6 +32,7 @@ void to_wire(const Perception& in, msg::Perception& out) {
   }
   out.min_policy_version(in.min_policy_version);
   out.nearby(bounded(in.nearby, kMaxNeighbours, "perception.nearby", in.agent_id));
+  out.audience(bounded(in.audience, kMaxNeighbours, "perception.audience", in.agent_id));
 }
 void from_wire(const msg::Perception& in, Perception& out) {
   out.agent_id = in.agent_id();
@@ -47,6 +48,7 @@ void from_wire(const msg::Perception& in, Perception& out) {
   }
   out.min_policy_version = in.min_policy_version();
   out.nearby = in.nearby();
+  out.audience = in.audience();
 }
 
 void to_wire(const Export& in, msg::Export& out) {

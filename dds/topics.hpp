@@ -39,7 +39,7 @@ FIRL_TOPIC(Status, Status, "firl/status")
 // The bounds of the perceptions' and exports' sequences in idl/firl.idl (bounded, so that Fast DDS
 // can deliver them by data-sharing between processes of one host). to_wire throws WireBoundError
 // naming the field when a message holds more.
-inline constexpr size_t kMaxNeighbours = 1024;  // Perception.neighbours and Perception.nearby
+inline constexpr size_t kMaxNeighbours = 1024;  // Perception.neighbours, .nearby and .audience
 inline constexpr size_t kMaxFeatures = 64;      // Export.features, Decision.features
 inline constexpr size_t kMaxQValues = 1024;     // Decision.q_values: one per action
 inline constexpr size_t kMaxRecipients = 128;   // Export.recipients (an agent with more neighbours names none: for all)

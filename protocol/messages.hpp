@@ -37,6 +37,10 @@ struct Perception {
   // whose exports this agent listens to. Empty when exports are not scoped. Not used by the
   // aggregate program: it only tells the agent's DDS layer which partitions to subscribe to.
   std::vector<uint32_t> nearby;
+  // Who may use this round's export (the agent names them in Export::recipients): the agents
+  // within comm range + what two agents close in one round, since the next round's Γ runs on the
+  // exports of this one, heard from the next round's neighbours. Empty when exports are not scoped.
+  std::vector<uint32_t> audience;
 };
 
 // Agent -> neighbours, once per round: the agent's share of the aggregate program.
