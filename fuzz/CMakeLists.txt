@@ -16,7 +16,7 @@ file(GLOB FIRL_FUZZ_CONFIG_SEEDS CONFIGURE_DEPENDS
      ${CMAKE_SOURCE_DIR}/launch/scenarios/*.yaml
      ${CMAKE_SOURCE_DIR}/tests/integration/configs/*.yaml)
 add_executable(firl_fuzz_seeds make_seeds.cpp)
-target_link_libraries(firl_fuzz_seeds PRIVATE firl_config firl_policy firl_mcap)
+target_link_libraries(firl_fuzz_seeds PRIVATE firl_config firl_policy firl_mcap firl_dds)
 add_custom_command(
   OUTPUT ${FIRL_FUZZ_SEEDS}/stamp
   COMMAND ${CMAKE_COMMAND} -E rm -rf ${FIRL_FUZZ_SEEDS}
@@ -51,3 +51,4 @@ firl_fuzzer(fuzz_config SEEDS config LIBS firl_config)
 firl_fuzzer(fuzz_safetensors SEEDS safetensors LIBS firl_policy)
 firl_fuzzer(fuzz_weights_msg SEEDS weights_msg LIBS firl_policy)
 firl_fuzzer(fuzz_mcap SEEDS mcap LIBS firl_mcap)
+firl_fuzzer(fuzz_export_filter SEEDS export LIBS firl_dds)

@@ -4,6 +4,7 @@
 //   OUT_DIR/safetensors/  small valid policies (gnn/firl, mlp/nofield) from serialize_safetensors
 //   OUT_DIR/weights_msg/  the same weights as messages (fuzz_support.hpp byte form)
 //   OUT_DIR/mcap/         small recordings from McapWriter, one per compression
+//   OUT_DIR/export/       exports serialized as their DDS writer does (fastddsgen's serializer)
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -11,8 +12,13 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <vector>
+
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
 
 #include "config/config.hpp"
+#include "dds/topics.hpp"
 #include "fuzz/fuzz_support.hpp"
 #include "policy/policy_weights.hpp"
 #include "recorder/mcap_writer.hpp"
@@ -74,6 +80,26 @@ void write_mcap(const fs::path& path, fr::Compression compression) {
   w.close();
 }
 
+// An export naming `recipients`, with `features` values, serialized with its encapsulation.
+std::string serialized_export(const std::vector<uint32_t>& recipients, size_t features) {
+  firl::Export e;
+  e.agent_id = 5;
+  e.round = 12;
+  e.position = {100.0, -40.0};
+  e.distance = 250.0;
+  e.features.assign(features, 0.5f);
+  e.recipients = recipients;
+  firl::msg::Export wire;
+  firl::dds::to_wire(e, wire);
+  std::string bytes(8 + firl::msg::Export::getCdrSerializedSize(wire), '\0');
+  eprosima::fastcdr::FastBuffer buffer(bytes.data(), bytes.size());
+  eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
+  cdr.serialize_encapsulation();
+  wire.serialize(cdr);
+  bytes.resize(cdr.getSerializedDataLength());
+  return bytes;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -83,7 +109,7 @@ int main(int argc, char** argv) {
   }
   try {
     const fs::path out = argv[1];
-    for (const char* dir : {"config", "safetensors", "weights_msg", "mcap"}) fs::create_directories(out / dir);
+    for (const char* dir : {"config", "safetensors", "weights_msg", "mcap", "export"}) fs::create_directories(out / dir);
 
     for (int i = 2; i < argc; ++i) {
       const fs::path src = argv[i];
@@ -103,6 +129,10 @@ int main(int argc, char** argv) {
     write_mcap(out / "mcap" / "none.mcap", fr::Compression::kNone);
     write_mcap(out / "mcap" / "zstd.mcap", fr::Compression::kZstd);
     write_mcap(out / "mcap" / "lz4.mcap", fr::Compression::kLz4);
+
+    // Exports as an agent's writer serializes them: naming some agents, and no one.
+    write_file(out / "export" / "named.bin", serialized_export({3, 17, 42}, 8));
+    write_file(out / "export" / "everyone.bin", serialized_export({}, 3));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "firl_fuzz_seeds: %s\n", e.what());
     return 1;

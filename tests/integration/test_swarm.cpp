@@ -355,6 +355,12 @@ TEST(Swarm, TopicScopedDiscoveryThroughAServer) {
   EXPECT_NE(slurp(logs + "/agent_5.log").find("(scope radio by topic,"), std::string::npos) << slurp(logs + "/agent_5.log");
   const std::vector<double> heard = exports_heard(logs, 16);
   for (size_t i = 0; i < heard.size(); ++i) EXPECT_LE(heard[i], 9.0) << "agent " << i;
+  // Exports go only to the agents that may use them (dds.filter_exports), not to every reader in
+  // scope: 3.42 a round per agent, against 5.25 before the filter (session 21).
+  double mean_heard = 0;
+  for (double h : heard) mean_heard += h / static_cast<double>(heard.size());
+  EXPECT_LE(mean_heard, 4.5) << "exports reach readers they do not name";
+  std::printf("exports heard per agent and round (topic scope, filtered by recipient): %.2f\n", mean_heard);
   // A healthy swarm has no silent reader to make again, nor a participant (agent_node.cpp).
   for (uint32_t i = 0; i < 16; ++i) {
     const std::string log = slurp(logs + "/agent_" + std::to_string(i) + ".log");
