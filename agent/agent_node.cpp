@@ -700,7 +700,19 @@ struct AgentNode::Impl {
     resend_at = Clock::now() + std::chrono::milliseconds(resend_interval_ms);
   }
 
+  // Says when a wait of dds::FilterGate gave up (Fast DDS changed a writer's filters in an order
+  // other than the one the gate expects: the write went on without it). Once a round at most.
+  uint64_t gate_waits_given_up = 0;
+  void note_filter_gate() {
+    const uint64_t n = dds::FilterGate::instance().expired();
+    if (n == gate_waits_given_up) return;
+    log(std::to_string(n - gate_waits_given_up) + " wait(s) of the export filter gate gave up after " +
+        std::to_string(dds::FilterGate::kWaitMs) + " ms (" + std::to_string(n) + " so far)");
+    gate_waits_given_up = n;
+  }
+
   void run_round(const Perception& p) {
+    note_filter_gate();
     Export e;
     try {
       e = core->begin_round(p, now_s());

@@ -156,8 +156,9 @@ struct DdsConfig {
   double export_lead_ms = 30.0;        // with a topic per agent: see export_reach(c, round_ms); 0: off
                                        // (through the server: 25 agents 181.3 / 185.0 rounds/s against
                                        // 174.8 / 162.7 without, 50 agents 94.2 against 86.4, 100 the same)
-  bool filter_exports = true;          // radio scope: an export goes only to the agents in range, not to
-                                       // those in the margin (dds/recipient_filter.hpp)
+  bool filter_exports = true;          // radio scope: an export goes only to the agents that may use it
+                                       // (config::export_audience), not to the rest of the margin
+                                       // (dds/recipient_filter.hpp)
   uint32_t export_slack = 8;           // subscriptions an agent keeps beyond those it wants before it
                                        // narrows its scope (agent/export_scope.hpp)
   ScopeBy scope_by = ScopeBy::kAuto;   // per_agent_topics() resolves auto

@@ -450,7 +450,9 @@ double export_reach(const Config& c, double round_ms) {
 
 double export_audience(const Config& c) {
   const double top = c.world.speeds.empty() ? 0.0 : *std::max_element(c.world.speeds.begin(), c.world.speeds.end());
-  return c.world.comm_range + 2 * std::max(0.0, top) * c.world.dt;
+  // A hair more, so that a pair exactly at the bound, both moving apart at top speed, is not
+  // lost to rounding in radius_neighbours' d² <= r².
+  return (c.world.comm_range + 2 * std::max(0.0, top) * c.world.dt) * (1 + 1e-9);
 }
 
 bool per_agent_topics(const DdsConfig& d) {

@@ -129,6 +129,7 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       throw DdsError(std::string("no data_writer profile '") + Traits::kName + "' in the DDS profiles");
     if (p.secure() || delivery == Delivery::kTransport) qos.data_sharing().off();
+    if constexpr (kFiltered) qos.writer_resource_limits().reader_filters_allocation.maximum = kMaxWriterFilters;
     writer_ = publisher_->create_datawriter(topic, qos, this, fdds::StatusMask::publication_matched());
     if (writer_ == nullptr) throw DdsError(detail::qos_error("writer", Traits::kName));
   }
@@ -151,13 +152,15 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     to_wire(m, wire);
     bool ok = false;
     const auto t0 = std::chrono::steady_clock::now();
-    if constexpr (kFiltered) FilterGate::instance().begin_write();
-    try {
-      ok = writer_->write(&wire);
-    } catch (const std::exception&) {
-      ok = false;
+    {
+      std::optional<FilterGate::Writing> gate;
+      if constexpr (kFiltered) gate.emplace();
+      try {
+        ok = writer_->write(&wire);
+      } catch (const std::exception&) {
+        ok = false;
+      }
     }
-    if constexpr (kFiltered) FilterGate::instance().end_write();
     if (std::chrono::steady_clock::now() - t0 >= std::chrono::duration<double>(kSlowWriteS)) ++process_writes().slow;
     if (ok) ++counters_.messages;
     else ++process_writes().failed;
@@ -178,7 +181,7 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
                               const eprosima::fastdds::dds::PublicationMatchedStatus& s) override {
     matched_with_.on_match(s.last_subscription_handle, s.current_count_change);
     counters_.matched.store(s.current_count);
-    if constexpr (kFiltered) FilterGate::instance().change_made();
+    FilterGate::instance().change_made();  // a change of this thread's to a writer's filters is made
   }
 
  private:
@@ -203,7 +206,8 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   // (Partitions, not SQL content filters, scope per-agent traffic: Fast DDS 2.9's SQL filters need
   // TypeObjects, cost the writer a core at 25 agents, and TypeObjects crash fast-discovery-server.)
   // `topic_name` (optional): as for the Writer. `recipient` (optional, exports only): the reader
-  // is agent `recipient`'s, and writers send it only the exports that name it (recipient_filter.hpp).
+  // is agent `recipient`'s, and takes only the exports that name it or no one; writers filter
+  // for it before they send where Fast DDS can (recipient_filter.hpp says where).
   Reader(Participant& p, Signal* signal = nullptr, Callback callback = nullptr, size_t max_queue = 100000,
          const std::string& partition = "", const std::string& topic_name = "", Delivery delivery = Delivery::kAuto,
          std::optional<uint32_t> recipient = std::nullopt)
@@ -211,30 +215,33 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     namespace fdds = eprosima::fastdds::dds;
     const std::string name = topic_name.empty() ? Traits::kName : topic_name;
     fdds::Topic* topic = p.topic(name, new typename Traits::PubSub());
-    fdds::TopicDescription* description = topic;
-    if (recipient) {
-      // A name of its own per reader: a reader made again may be made before the old one goes.
-      static std::atomic<uint64_t> made{0};
-      FilterGate::OwnCalls own;
-      const std::string expression = recipient_filter_expression(*recipient);
-      filtered_ = p.get()->create_contentfilteredtopic(name + "/for/" + expression + "/" + std::to_string(made++),
-                                                       topic, expression, {}, kRecipientFilterClass);
-      if (filtered_ == nullptr)
-        throw DdsError("cannot create the recipient filter of agent " + expression + " on topic " + name);
-      description = filtered_;
-    }
     subscriber_ = p.subscriber();
     if (!partition.empty()) subscriber_ = own_subscriber_ = p.create_partition_subscriber(partition, Traits::kName);
-    fdds::DataReaderQos qos;
-    if (subscriber_->get_datareader_qos_from_profile(Traits::kName, qos) !=
-        eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
-      throw DdsError(std::string("no data_reader profile '") + Traits::kName + "' in the DDS profiles");
-    if (p.secure() || delivery == Delivery::kTransport) qos.data_sharing().off();
-    reader_ = subscriber_->create_datareader(description, qos, this, fdds::StatusMask::all());
-    if (reader_ == nullptr) {
+    try {
+      fdds::DataReaderQos qos;
+      if (subscriber_->get_datareader_qos_from_profile(Traits::kName, qos) !=
+          eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+        throw DdsError(std::string("no data_reader profile '") + Traits::kName + "' in the DDS profiles");
+      if (p.secure() || delivery == Delivery::kTransport) qos.data_sharing().off();
+      fdds::TopicDescription* description = topic;
+      if (recipient) {
+        // A name of its own per reader: a reader made again may be made before the old one goes.
+        static std::atomic<uint64_t> made{0};
+        FilterGate::OwnCalls own;
+        const std::string expression = recipient_filter_expression(*recipient);
+        filtered_ = p.get()->create_contentfilteredtopic(name + "/for/" + expression + "/" + std::to_string(made++),
+                                                         topic, expression, {}, kRecipientFilterClass);
+        if (filtered_ == nullptr)
+          throw DdsError("cannot create the recipient filter of agent " + expression + " on topic " + name);
+        description = filtered_;
+      }
+      reader_ = subscriber_->create_datareader(description, qos, this, fdds::StatusMask::all());
+      if (reader_ == nullptr) throw DdsError(detail::qos_error("reader", Traits::kName));
+    } catch (...) {  // nothing of it stays in the participant
       FilterGate::OwnCalls own;
       if (filtered_ != nullptr) p.get()->delete_contentfilteredtopic(filtered_);
-      throw DdsError(detail::qos_error("reader", Traits::kName));
+      if (own_subscriber_ != nullptr) p.get()->delete_subscriber(own_subscriber_);
+      throw;
     }
   }
   ~Reader() override {

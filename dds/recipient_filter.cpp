@@ -8,7 +8,9 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <map>
 #include <mutex>
+#include <thread>
 #include <cstring>
 #include <limits>
 
@@ -28,12 +30,12 @@ class RecipientFilter final : public fdds::IContentFilter {
  public:
   explicit RecipientFilter(uint32_t id) : id_(id) {}
   bool evaluate(const SerializedPayload& payload, const FilterSampleInfo&, const GUID_t&) const override {
-    return export_is_for(payload.data, payload.length, id_);
+    return export_is_for(payload.data, payload.length, id_.load());
   }
   void set_id(uint32_t id) { id_ = id; }
 
  private:
-  uint32_t id_;
+  std::atomic<uint32_t> id_;  // set from a discovery thread while a write may evaluate it
 };
 
 // A decimal uint32 and nothing else.
@@ -120,36 +122,49 @@ ReturnCode_t RecipientFilterFactory::delete_content_filter(const char* filter_cl
 size_t RecipientFilterFactory::live_filters() { return live.load(); }
 
 RecipientFilterFactory& recipient_filter_factory() {
-  static RecipientFilterFactory factory;
-  return factory;
+  static RecipientFilterFactory* factory = new RecipientFilterFactory;  // leaky, as the gate below
+  return *factory;
 }
 
 namespace {
+// Leaky: a participant that outlives the statics at exit may still call the factory or the gate.
 struct GateState {
+  using Clock = std::chrono::steady_clock;
   std::mutex mu;
   std::condition_variable cv;
   int writing = 0;
-  int pending = 0;
+  // The threads whose change is coming or under way, and since when: a change is the thread's
+  // own, cleared by the matched callback that follows it in that thread (another thread's
+  // callback says nothing of it), or dropped as stale after kWaitMs.
+  std::map<std::thread::id, Clock::time_point> pending;
   std::atomic<uint64_t> expired{0};
 };
 GateState& gate() {
-  static GateState g;
-  return g;
+  static GateState* g = new GateState;
+  return *g;
 }
 thread_local bool own_calls = false;
 }  // namespace
 
 FilterGate& FilterGate::instance() {
-  static FilterGate g;
-  return g;
+  static FilterGate* g = new FilterGate;
+  return *g;
 }
 
 void FilterGate::begin_write() {
   GateState& g = gate();
+  const auto wait = std::chrono::milliseconds(kWaitMs);
   std::unique_lock<std::mutex> lk(g.mu);
-  if (!g.cv.wait_for(lk, std::chrono::milliseconds(kWaitMs), [&] { return g.pending == 0; })) {
-    g.pending = 0;
-    ++g.expired;
+  while (!g.pending.empty()) {
+    auto oldest = g.pending.begin();
+    for (auto it = g.pending.begin(); it != g.pending.end(); ++it)
+      if (it->second < oldest->second) oldest = it;
+    if (GateState::Clock::now() - oldest->second >= wait) {  // no callback came: go on without it
+      g.pending.erase(oldest);
+      ++g.expired;
+      continue;
+    }
+    g.cv.wait_until(lk, oldest->second + wait);
   }
   ++g.writing;
 }
@@ -166,15 +181,16 @@ void FilterGate::end_write() {
 void FilterGate::change_coming() {
   GateState& g = gate();
   std::unique_lock<std::mutex> lk(g.mu);
+  // Marked first, so that no write begins; then the writes under way end.
+  g.pending[std::this_thread::get_id()] = GateState::Clock::now();
   if (!g.cv.wait_for(lk, std::chrono::milliseconds(kWaitMs), [&] { return g.writing == 0; })) ++g.expired;
-  ++g.pending;
 }
 
 void FilterGate::change_made() {
   GateState& g = gate();
   {
     std::lock_guard<std::mutex> lk(g.mu);
-    if (g.pending > 0) --g.pending;
+    if (g.pending.erase(std::this_thread::get_id()) == 0) return;
   }
   g.cv.notify_all();
 }

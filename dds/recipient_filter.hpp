@@ -2,13 +2,17 @@
 //
 // An agent listens to the exports of every agent its radio reaches plus a margin (the scope:
 // Perception.nearby), so that a neighbour's reader has matched before that neighbour comes into
-// range. Only those in range (Perception.neighbours, the same set on both sides: the radio is a
-// distance) use the export of a round. So each export names its recipients (Export.recipients),
-// and an agent's export readers subscribe through a content-filtered topic of class
-// kRecipientFilterClass whose expression is the agent's id. Fast DDS 2.9 hands the filter to the
-// writer with the reader's discovery data, and a writer whose participant has the factory
-// registered (every firl participant) evaluates it per reader before it sends: a reader in the
-// margin stays matched and is sent nothing. Readers without the filter (the recorder, the
+// range. Only some of them use the export of a round: this round's neighbours, and the next
+// round's, whose Γ runs on it (Perception.audience: within comm range + one round of two agents
+// closing at top speed). So each export names its recipients (Export.recipients), and an agent's
+// export readers subscribe through a content-filtered topic of class kRecipientFilterClass whose
+// expression is the agent's id. Fast DDS 2.9 hands the filter to the writer with the reader's
+// discovery data, and a writer whose participant has the factory registered (every firl
+// participant) evaluates it per reader before it sends: a reader in the margin stays matched
+// and is sent nothing. Fast DDS filters on the writer's side only for a reader it sends to over
+// the transports (not by data-sharing, not in its own process, not by multicast), and for at
+// most reader_filters_allocation.maximum readers (firl's export writers: kMaxWriterFilters);
+// the other readers filter what they are handed. Readers without the filter (the recorder, the
 // coordinator's traces, the viewer) hear every export.
 //
 // Not Fast DDS's SQL filters (dropped in an early session): they need TypeObjects, which crash
@@ -25,6 +29,8 @@
 namespace firl::dds {
 
 inline constexpr const char* kRecipientFilterClass = "FIRL_RECIPIENT";
+// The readers an export writer filters for (Fast DDS's default is 32; an agent's scope holds ~15).
+inline constexpr uint32_t kMaxWriterFilters = 256;
 
 // The filter expression of agent `id`'s readers: its id in decimal.
 std::string recipient_filter_expression(uint32_t id);
@@ -58,21 +64,31 @@ RecipientFilterFactory& recipient_filter_factory();
 // matched or unmatched: the factory makes or deletes that reader's filter, then the map gains or
 // loses its entry) without the writer's lock, under which write() walks the same map: a race
 // (fixed upstream only for removals, in 3.0). Both sides pass through firl's code, in order:
-// the factory's call, the map's change, then the writer's matched-status callback. So the factory
-// (for a writer, in a DDS thread) waits until no write is under way and marks a change pending;
-// the callback clears it; a write waits while one is pending. Each wait gives up after kWaitMs,
-// so an order other than that one costs a wait, never a deadlock (counted in expired()).
+// the factory's call, the map's change, then the writer's matched-status callback, all in one
+// DDS thread. So the factory (for a writer) marks a change of its thread pending, which holds
+// new writes back, and waits for the writes under way to end; the next matched callback in that
+// thread clears it. A write waits while any change is pending. Each wait gives up after kWaitMs,
+// so an order other than that one costs a wait, never a deadlock (counted in expired()): a
+// reader whose QoS changed without a match (Fast DDS calls no matched callback then), or a
+// writer deleted between the two.
 class FilterGate {
  public:
   static constexpr int kWaitMs = 50;
   static FilterGate& instance();
 
-  // Around DataWriter::write of an export.
+  // Around DataWriter::write of an export (Writing does both).
   void begin_write();
   void end_write();
+  class Writing {
+   public:
+    Writing() { instance().begin_write(); }
+    ~Writing() { instance().end_write(); }
+    Writing(const Writing&) = delete;
+    Writing& operator=(const Writing&) = delete;
+  };
   // The factory is about to make or delete a writer's filter: the map changes next.
   void change_coming();
-  // An export writer's matched-status callback: the change is made.
+  // A writer's matched-status callback: this thread's change, if any, is made.
   void change_made();
   // Waits that gave up (a pending change with no callback after it, or a write that would not end).
   uint64_t expired() const;

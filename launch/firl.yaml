@@ -70,7 +70,7 @@ dds:
   export_scope: radio   # radio: hear only agents within comm_range + export_margin | all
   export_margin: 50     # metres
   export_lead_ms: 30    # with a topic per agent the margin also covers what two agents close in this long
-  filter_exports: true  # radio scope: send an export only to the agents in comm_range, not to the margin's
+  filter_exports: true  # radio scope: send an export only to the agents that may use it (comm_range + a round of closing)
   export_slack: 8       # subscriptions kept beyond those wanted before the scope narrows
   rematch_after_s: 30   # discovery-server profile: an endpoint unmatched this long is made again (0: never)
   scope_by: auto        # per-agent traffic in a partition (partition) or on a topic of its own

@@ -55,7 +55,7 @@ struct Export {
   double distance = 0.0;       // G's distance d (infinity when no source is reachable)
   Vec2 theta;                  // G's vector: from this agent to its nearest source
   std::vector<float> features; // GNN input f_v of this round
-  // The agents it is for: this round's radio neighbours (dds/recipient_filter.hpp sends it only to
+  // The agents it is for: the perception's audience (dds/recipient_filter.hpp sends it only to
   // them); empty: for everyone. Set by the agent's DDS layer, not by the aggregate program.
   std::vector<uint32_t> recipients;
 };

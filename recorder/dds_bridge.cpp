@@ -5,6 +5,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/rtps/common/SerializedPayload.h>
 
+#include "dds/recipient_filter.hpp"
 #include "dds/topics.hpp"
 
 namespace firl::recorder {
@@ -149,11 +150,12 @@ RawWriter::RawWriter(firl::dds::Participant& p, const TopicType& type, const std
   // A replay writes all agents' decisions through one writer, in bursts: over the transports, so
   // that a burst longer than a data-sharing pool reaches every reader whole.
   qos.data_sharing().off();
-  writer_ = publisher_->create_datawriter(topic, qos, nullptr);
+  writer_ = publisher_->create_datawriter(topic, qos, this, fdds::StatusMask::publication_matched());
   if (writer_ == nullptr) throw firl::dds::DdsError("cannot create DDS writer for topic " + type.topic);
 }
 
 RawWriter::~RawWriter() {
+  firl::dds::FilterGate::OwnCalls own;  // deletes its filters: nothing writes with them now
   if (writer_ != nullptr) publisher_->delete_datawriter(writer_);
   if (own_publisher_ != nullptr) participant_.get()->delete_publisher(own_publisher_);
   codec_->deleteData(sample_);
@@ -161,7 +163,12 @@ RawWriter::~RawWriter() {
 
 bool RawWriter::write(const uint8_t* data, size_t size) {
   if (!deserialize(*codec_, data, size, sample_)) return false;
+  firl::dds::FilterGate::Writing gate;
   return writer_->write(sample_);
+}
+
+void RawWriter::on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus&) {
+  firl::dds::FilterGate::instance().change_made();
 }
 
 int RawWriter::matched() const {

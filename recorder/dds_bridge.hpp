@@ -5,6 +5,7 @@
 #pragma once
 
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
@@ -86,12 +87,14 @@ class RawReader : public eprosima::fastdds::dds::DataReaderListener {
 };
 
 // A writer of one topic that publishes CDR bytes (as recorded). QoS: the writer profile named
-// after the topic; `partition` and `topic_name` as for RawReader (no wildcards).
-class RawWriter {
+// after the topic; `partition` and `topic_name` as for RawReader (no wildcards). Agents' export
+// readers filter by recipient on the writer's side: its writes pass dds::FilterGate as
+// dds::Writer's do.
+class RawWriter : public eprosima::fastdds::dds::DataWriterListener {
  public:
   RawWriter(firl::dds::Participant& p, const TopicType& type, const std::string& partition,
             const std::string& topic_name = "");
-  ~RawWriter();
+  ~RawWriter() override;
   RawWriter(const RawWriter&) = delete;
   RawWriter& operator=(const RawWriter&) = delete;
 
@@ -100,6 +103,8 @@ class RawWriter {
   bool write(const uint8_t* data, size_t size);
   int matched() const;
   bool wait_acked(double seconds);
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus&) override;
 
  private:
   firl::dds::Participant& participant_;

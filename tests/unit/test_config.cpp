@@ -274,11 +274,12 @@ TEST(Config, ExportReachCoversTheLeadTimeWithATopicPerAgent) {
 // An export's audience: comm_range + what two agents close in a round (the next round's Γ uses it).
 TEST(Config, ExportAudienceCoversOneRoundOfClosing) {
   Config c = load_string("");
-  EXPECT_DOUBLE_EQ(export_audience(c), c.world.comm_range + 2 * 10.0 * 1.0);
+  EXPECT_NEAR(export_audience(c), c.world.comm_range + 2 * 10.0 * 1.0, 1e-6);
+  EXPECT_GE(export_audience(c), c.world.comm_range + 2 * 10.0 * 1.0);
   c = load_string("world: {comm_range: 100, dt: 0.5, speeds: [0, 2, 4]}\n");
-  EXPECT_DOUBLE_EQ(export_audience(c), 104.0);
+  EXPECT_NEAR(export_audience(c), 104.0, 1e-6);
   c = load_string("world: {comm_range: 100, speeds: [0]}\n");
-  EXPECT_DOUBLE_EQ(export_audience(c), 100.0);
+  EXPECT_NEAR(export_audience(c), 100.0, 1e-6);
   // Off, on, and kept through to_yaml.
   EXPECT_TRUE(load_string("").dds.filter_exports);
   EXPECT_FALSE(load_string(to_yaml(load_string("dds: {filter_exports: false}\n"))).dds.filter_exports);
