@@ -1,13 +1,16 @@
 // The recipient filter's reading of a serialized export (dds/recipient_filter.hpp), against
-// fastddsgen's own serializer of idl/firl.idl's Export in both byte orders, and its factory's
-// checks of what a reader asks for. No DDS traffic (tests/integration/test_dds_filter.cpp has it).
+// fastddsgen's own serializer of idl/firl.idl's Export in both byte orders, its factory's checks
+// of what a reader asks for, and the order dds::FilterGate keeps between writes and changes. No DDS traffic (tests/integration/test_dds_filter.cpp has it).
 #include <gtest/gtest.h>
 
 #include <fastcdr/Cdr.h>
 #include <fastcdr/FastBuffer.h>
 #include <fastdds/dds/core/StackAllocatedSequence.hpp>
 
+#include <atomic>
+#include <chrono>
 #include <cstdint>
+#include <thread>
 #include <vector>
 
 #include "dds/recipient_filter.hpp"
@@ -99,6 +102,7 @@ TEST(RecipientFilter, WhatDoesNotParseIsDelivered) {
 }
 
 TEST(RecipientFilter, TheFactoryTakesAnAgentIdOnExportsOnly) {
+  dds::FilterGate::OwnCalls own;  // as a reader's filtered topic calls it: no writer's change to gate
   auto& f = dds::recipient_filter_factory();
   fdds::StackAllocatedSequence<const char*, 1> none;
   fdds::StackAllocatedSequence<const char*, 1> one;
@@ -139,4 +143,74 @@ TEST(RecipientFilter, TheFactoryTakesAnAgentIdOnExportsOnly) {
   EXPECT_EQ(dds::RecipientFilterFactory::live_filters(), live + 1);
   EXPECT_EQ(f.delete_content_filter(dds::kRecipientFilterClass, filter), ReturnCode_t::RETCODE_OK);
   EXPECT_EQ(dds::RecipientFilterFactory::live_filters(), live);
+}
+
+// dds::FilterGate: a write waits for a pending change of another thread to be made, and only
+// that thread's matched callback makes it; a change nobody makes drops after kWaitMs, counted.
+TEST(FilterGate, AWriteWaitsForTheChangeOfTheThreadThatMarkedIt) {
+  auto& gate = dds::FilterGate::instance();
+  const uint64_t expired = gate.expired();
+  std::atomic<bool> marked{false}, made{false}, go{false};
+  std::thread discovery([&] {
+    gate.change_coming();
+    marked = true;
+    while (!go) std::this_thread::yield();
+    made = true;
+    gate.change_made();
+  });
+  while (!marked) std::this_thread::yield();
+  std::thread other([&] { gate.change_made(); });  // another thread's callback: not that change
+  other.join();
+  std::atomic<bool> wrote{false};
+  std::thread writer([&] {
+    dds::FilterGate::Writing w;
+    wrote = true;
+    EXPECT_TRUE(made.load()) << "the write began before the change was made";
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_FALSE(wrote.load());
+  go = true;
+  writer.join();
+  discovery.join();
+  EXPECT_TRUE(wrote.load());
+  EXPECT_EQ(gate.expired(), expired);
+}
+
+TEST(FilterGate, AChangeNoCallbackMakesDropsAfterTheWait) {
+  auto& gate = dds::FilterGate::instance();
+  const uint64_t expired = gate.expired();
+  std::thread([&] { gate.change_coming(); }).join();  // a QoS change without a match: no callback
+  const auto t0 = std::chrono::steady_clock::now();
+  { dds::FilterGate::Writing w; }
+  const double waited_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(waited_ms, dds::FilterGate::kWaitMs - 5);
+  EXPECT_EQ(gate.expired(), expired + 1);
+  // Then writes go at once.
+  { dds::FilterGate::Writing w; }
+  EXPECT_EQ(gate.expired(), expired + 1);
+}
+
+// A change waits for the write under way to end, and holds back the writes after it.
+TEST(FilterGate, AChangeWaitsForTheWriteUnderWay) {
+  auto& gate = dds::FilterGate::instance();
+  const uint64_t expired = gate.expired();
+  std::atomic<bool> writing{false}, end{false}, changed{false};
+  std::thread writer([&] {
+    dds::FilterGate::Writing w;
+    writing = true;
+    while (!end) std::this_thread::yield();
+  });
+  while (!writing) std::this_thread::yield();
+  std::thread discovery([&] {
+    gate.change_coming();
+    changed = true;
+    gate.change_made();
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_FALSE(changed.load()) << "the change went ahead while a write was under way";
+  end = true;
+  writer.join();
+  discovery.join();
+  EXPECT_TRUE(changed.load());
+  EXPECT_EQ(gate.expired(), expired);
 }
