@@ -704,7 +704,7 @@ struct AgentNode::Impl {
   // other than the one the gate expects: the write went on without it). Once a round at most.
   uint64_t gate_waits_given_up = 0;
   void note_filter_gate() {
-    const uint64_t n = dds::FilterGate::instance().expired();
+    const uint64_t n = dds::FilterGate::expired();
     if (n == gate_waits_given_up) return;
     log(std::to_string(n - gate_waits_given_up) + " wait(s) of the export filter gate gave up after " +
         std::to_string(dds::FilterGate::kWaitMs) + " ms (" + std::to_string(n) + " so far)");

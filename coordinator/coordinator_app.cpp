@@ -107,11 +107,10 @@ struct CoordinatorApp::Impl {
     std::vector<Vec2> at(perceptions.size());
     for (size_t i = 0; i < at.size(); ++i) at[i] = perceptions[i].position;
     auto reach = world::radius_neighbours(at, config::export_reach(cfg, round_ms));
+    for (size_t i = 0; i < at.size(); ++i) perceptions[i].nearby = std::move(reach[i]);
+    if (!cfg.dds.filter_exports) return;  // no agent names recipients then
     auto audience = world::radius_neighbours(at, config::export_audience(cfg));
-    for (size_t i = 0; i < at.size(); ++i) {
-      perceptions[i].nearby = std::move(reach[i]);
-      perceptions[i].audience = std::move(audience[i]);
-    }
+    for (size_t i = 0; i < at.size(); ++i) perceptions[i].audience = std::move(audience[i]);
   }
   bool learned() const { return cfg.agent.policy == config::PolicyKind::kLearned; }
   uint32_t n() const { return model.num_agents(); }

@@ -181,7 +181,7 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
                               const eprosima::fastdds::dds::PublicationMatchedStatus& s) override {
     matched_with_.on_match(s.last_subscription_handle, s.current_count_change);
     counters_.matched.store(s.current_count);
-    FilterGate::instance().change_made();  // a change of this thread's to a writer's filters is made
+    FilterGate::change_made();  // a change of this thread's to a writer's filters is made
   }
 
  private:

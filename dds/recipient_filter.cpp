@@ -23,7 +23,11 @@ using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
 
-constexpr const char* kExportTypeName = "firl::msg::Export";
+// The name fastddsgen gives idl/firl.idl's Export.
+const std::string& export_type_name() {
+  static const std::string name = TopicTraits<Export>::PubSub().getName();
+  return name;
+}
 std::atomic<size_t> live{0};
 
 class RecipientFilter final : public fdds::IContentFilter {
@@ -92,7 +96,7 @@ ReturnCode_t RecipientFilterFactory::create_content_filter(const char* filter_cl
                                                            const ParameterSeq& filter_parameters,
                                                            fdds::IContentFilter*& filter_instance) {
   if (filter_class_name == nullptr || std::strcmp(filter_class_name, kRecipientFilterClass) != 0 ||
-      type_name == nullptr || std::strcmp(type_name, kExportTypeName) != 0 || filter_parameters.length() != 0)
+      type_name == nullptr || type_name != export_type_name() || filter_parameters.length() != 0)
     return ReturnCode_t::RETCODE_BAD_PARAMETER;
   if (filter_expression == nullptr)  // only the parameters change, and there are none
     return filter_instance != nullptr ? ReturnCode_t::RETCODE_OK : ReturnCode_t::RETCODE_BAD_PARAMETER;
@@ -101,7 +105,7 @@ ReturnCode_t RecipientFilterFactory::create_content_filter(const char* filter_cl
   if (filter_instance != nullptr) {
     static_cast<RecipientFilter*>(filter_instance)->set_id(id);  // the map keeps its entries
   } else {
-    if (!FilterGate::own_call()) FilterGate::instance().change_coming();  // a writer's: its map gains one next
+    if (!FilterGate::own_call()) FilterGate::change_coming();  // a writer's: its map gains one next
     filter_instance = new RecipientFilter(id);
     ++live;
   }
@@ -113,7 +117,7 @@ ReturnCode_t RecipientFilterFactory::delete_content_filter(const char* filter_cl
   if (filter_class_name == nullptr || std::strcmp(filter_class_name, kRecipientFilterClass) != 0)
     return ReturnCode_t::RETCODE_BAD_PARAMETER;
   if (filter_instance == nullptr) return ReturnCode_t::RETCODE_OK;
-  if (!FilterGate::own_call()) FilterGate::instance().change_coming();  // a writer's: its map loses one next
+  if (!FilterGate::own_call()) FilterGate::change_coming();  // a writer's: its map loses one next
   --live;
   delete static_cast<RecipientFilter*>(filter_instance);
   return ReturnCode_t::RETCODE_OK;
@@ -145,11 +149,6 @@ GateState& gate() {
 }
 thread_local bool own_calls = false;
 }  // namespace
-
-FilterGate& FilterGate::instance() {
-  static FilterGate* g = new FilterGate;
-  return *g;
-}
 
 void FilterGate::begin_write() {
   GateState& g = gate();
@@ -195,7 +194,7 @@ void FilterGate::change_made() {
   g.cv.notify_all();
 }
 
-uint64_t FilterGate::expired() const { return gate().expired.load(); }
+uint64_t FilterGate::expired() { return gate().expired.load(); }
 
 FilterGate::OwnCalls::OwnCalls() : was_(own_calls) { own_calls = true; }
 FilterGate::OwnCalls::~OwnCalls() { own_calls = was_; }

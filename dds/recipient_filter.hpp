@@ -74,24 +74,23 @@ RecipientFilterFactory& recipient_filter_factory();
 class FilterGate {
  public:
   static constexpr int kWaitMs = 50;
-  static FilterGate& instance();
 
   // Around DataWriter::write of an export (Writing does both).
-  void begin_write();
-  void end_write();
+  static void begin_write();
+  static void end_write();
   class Writing {
    public:
-    Writing() { instance().begin_write(); }
-    ~Writing() { instance().end_write(); }
+    Writing() { begin_write(); }
+    ~Writing() { end_write(); }
     Writing(const Writing&) = delete;
     Writing& operator=(const Writing&) = delete;
   };
   // The factory is about to make or delete a writer's filter: the map changes next.
-  void change_coming();
+  static void change_coming();
   // A writer's matched-status callback: this thread's change, if any, is made.
-  void change_made();
+  static void change_made();
   // Waits that gave up (a pending change with no callback after it, or a write that would not end).
-  uint64_t expired() const;
+  static uint64_t expired();
 
   // Marks this thread's calls into Fast DDS as firl's own (a reader's filtered topic made or
   // deleted, a writer or participant deleted): the factory's calls then change no writer's map

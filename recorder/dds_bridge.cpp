@@ -168,7 +168,7 @@ bool RawWriter::write(const uint8_t* data, size_t size) {
 }
 
 void RawWriter::on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus&) {
-  firl::dds::FilterGate::instance().change_made();
+  firl::dds::FilterGate::change_made();
 }
 
 int RawWriter::matched() const {

@@ -128,7 +128,7 @@ TEST(DdsFilter, ReadersComeAndGoWhileTheWriterWrites) {
   as_separate_processes();
   config::DdsConfig cfg;
   cfg.profile = config::Profile::kLocal;
-  const uint64_t expired = fdds::FilterGate::instance().expired();
+  const uint64_t expired = fdds::FilterGate::expired();
   fdds::Participant w(cfg, "filter-writer", "", false), r(cfg, "filter-readers", "", false);
   fdds::Writer<Export> writer(w, "", fdds::agent_topic<Export>(9), fdds::Delivery::kTransport);
   std::atomic<bool> stop{false};
@@ -161,5 +161,5 @@ TEST(DdsFilter, ReadersComeAndGoWhileTheWriterWrites) {
   EXPECT_GT(right, 0u);
   EXPECT_GT(written.load(), 1000u);
   EXPECT_GT(cycles, 20);
-  EXPECT_EQ(fdds::FilterGate::instance().expired(), expired) << "a gate wait gave up";
+  EXPECT_EQ(fdds::FilterGate::expired(), expired) << "a gate wait gave up";
 }

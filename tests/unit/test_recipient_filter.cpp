@@ -148,18 +148,18 @@ TEST(RecipientFilter, TheFactoryTakesAnAgentIdOnExportsOnly) {
 // dds::FilterGate: a write waits for a pending change of another thread to be made, and only
 // that thread's matched callback makes it; a change nobody makes drops after kWaitMs, counted.
 TEST(FilterGate, AWriteWaitsForTheChangeOfTheThreadThatMarkedIt) {
-  auto& gate = dds::FilterGate::instance();
-  const uint64_t expired = gate.expired();
+  using gate = dds::FilterGate;
+  const uint64_t expired = gate::expired();
   std::atomic<bool> marked{false}, made{false}, go{false};
   std::thread discovery([&] {
-    gate.change_coming();
+    gate::change_coming();
     marked = true;
     while (!go) std::this_thread::yield();
     made = true;
-    gate.change_made();
+    gate::change_made();
   });
   while (!marked) std::this_thread::yield();
-  std::thread other([&] { gate.change_made(); });  // another thread's callback: not that change
+  std::thread other([&] { gate::change_made(); });  // another thread's callback: not that change
   other.join();
   std::atomic<bool> wrote{false};
   std::thread writer([&] {
@@ -173,27 +173,27 @@ TEST(FilterGate, AWriteWaitsForTheChangeOfTheThreadThatMarkedIt) {
   writer.join();
   discovery.join();
   EXPECT_TRUE(wrote.load());
-  EXPECT_EQ(gate.expired(), expired);
+  EXPECT_EQ(gate::expired(), expired);
 }
 
 TEST(FilterGate, AChangeNoCallbackMakesDropsAfterTheWait) {
-  auto& gate = dds::FilterGate::instance();
-  const uint64_t expired = gate.expired();
-  std::thread([&] { gate.change_coming(); }).join();  // a QoS change without a match: no callback
+  using gate = dds::FilterGate;
+  const uint64_t expired = gate::expired();
+  std::thread([&] { gate::change_coming(); }).join();  // a QoS change without a match: no callback
   const auto t0 = std::chrono::steady_clock::now();
   { dds::FilterGate::Writing w; }
   const double waited_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_GE(waited_ms, dds::FilterGate::kWaitMs - 5);
-  EXPECT_EQ(gate.expired(), expired + 1);
+  EXPECT_EQ(gate::expired(), expired + 1);
   // Then writes go at once.
   { dds::FilterGate::Writing w; }
-  EXPECT_EQ(gate.expired(), expired + 1);
+  EXPECT_EQ(gate::expired(), expired + 1);
 }
 
 // A change waits for the write under way to end, and holds back the writes after it.
 TEST(FilterGate, AChangeWaitsForTheWriteUnderWay) {
-  auto& gate = dds::FilterGate::instance();
-  const uint64_t expired = gate.expired();
+  using gate = dds::FilterGate;
+  const uint64_t expired = gate::expired();
   std::atomic<bool> writing{false}, end{false}, changed{false};
   std::thread writer([&] {
     dds::FilterGate::Writing w;
@@ -202,9 +202,9 @@ TEST(FilterGate, AChangeWaitsForTheWriteUnderWay) {
   });
   while (!writing) std::this_thread::yield();
   std::thread discovery([&] {
-    gate.change_coming();
+    gate::change_coming();
     changed = true;
-    gate.change_made();
+    gate::change_made();
   });
   std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_FALSE(changed.load()) << "the change went ahead while a write was under way";
@@ -212,5 +212,5 @@ TEST(FilterGate, AChangeWaitsForTheWriteUnderWay) {
   writer.join();
   discovery.join();
   EXPECT_TRUE(changed.load());
-  EXPECT_EQ(gate.expired(), expired);
+  EXPECT_EQ(gate::expired(), expired);
 }
