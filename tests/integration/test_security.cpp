@@ -93,10 +93,7 @@ class SecureAgents {
       agents_.emplace_back(std::vector<std::string>{bin("firl-agent"), "--config", config_, "--id", std::to_string(i),
                                                     "--policy", dir + "/v7.safetensors"},
                            env_, agent_log(i), "agent " + std::to_string(i));
-    Env wenv = env_;
-    wenv["FIRL_INJECT_CONFIG"] = config_;
-    wenv["FIRL_IDENTITY"] = "viewer";
-    watcher_ = launch::Child({tests_bin("dds_inject"), "watch", "300"}, wenv, dir + "/watch.log", "watcher");
+    start_watcher();
   }
   ~SecureAgents() {
     watcher_.stop(5s);
@@ -106,6 +103,26 @@ class SecureAgents {
   const std::string& config() const { return config_; }
   std::string agent_log(uint32_t i) const { return dir_ + "/agent_" + std::to_string(i) + ".log"; }
   std::map<uint32_t, AgentStatus> now() const { return statuses(slurp(dir_ + "/watch.log")); }
+
+  // True once the watcher heard both agents run `version`. A watcher that has not heard both
+  // within 15 s may have hit Fast DDS 2.9's pairing limit (a pair of secure participants that
+  // never matches, docs/deploy.md "Known limits"): it is replaced by a new participant, up to
+  // twice. The logs of the watchers replaced are kept as watch_N.log.
+  bool heard_both(uint32_t version) {
+    for (int watcher = 0;; ++watcher) {
+      if (eventually([&] { return reached(version, 0); }, 15s)) return true;
+      if (watcher == 2) return false;
+      std::fprintf(stderr, "the watcher did not hear both agents in 15 s (Fast DDS 2.9 pairing limit?): a new one\n");
+      watcher_.stop(5s);
+      std::filesystem::rename(dir_ + "/watch.log", dir_ + "/watch_" + std::to_string(watcher) + ".log");
+      start_watcher();
+    }
+  }
+
+  // What a failed wait shows: the watcher's log and both agents'.
+  std::string logs() const {
+    return slurp(dir_ + "/watch.log") + slurp(agent_log(0)) + slurp(agent_log(1));
+  }
 
   // True once the watcher heard both agents run `version` with at least `rejected` rejections.
   bool reached(uint32_t version, uint32_t rejected) const {
@@ -143,6 +160,13 @@ class SecureAgents {
   }
 
  private:
+  void start_watcher() {
+    Env wenv = env_;
+    wenv["FIRL_INJECT_CONFIG"] = config_;
+    wenv["FIRL_IDENTITY"] = "viewer";
+    watcher_ = launch::Child({tests_bin("dds_inject"), "watch", "300"}, wenv, dir_ + "/watch.log", "watcher");
+  }
+
   std::map<std::string, std::string> run_together(const std::vector<Intruder>& intruders, const std::string& suffix) {
     std::vector<launch::Child> running;
     for (const Intruder& in : intruders) {
@@ -179,8 +203,7 @@ TEST(Security, ParticipantsWithoutAValidCertificateReachNoAgent) {
   make_pki(dir, 4);
   SecureAgents swarm(dir, "171");
   // The authenticated path works: the viewer's identity hears both agents on version 7.
-  ASSERT_TRUE(eventually([&] { return swarm.reached(7, 0); }, 40s))
-      << slurp(dir + "/watch.log") << slurp(swarm.agent_log(0));
+  ASSERT_TRUE(swarm.heard_both(7)) << swarm.logs();
 
   // No security at all, and a certificate of another CA that claims to be the learner.
   const std::string foreign_cfg =
@@ -222,8 +245,7 @@ TEST(Security, AuthenticatedParticipantWithoutAWeightsGrantCannotPushWeights) {
   const std::string dir = run_dir("security_no_grant");
   make_pki(dir, 4);
   SecureAgents swarm(dir, "172");
-  ASSERT_TRUE(eventually([&] { return swarm.reached(7, 0); }, 40s))
-      << slurp(dir + "/watch.log") << slurp(swarm.agent_log(0));
+  ASSERT_TRUE(swarm.heard_both(7)) << swarm.logs();
 
   // A (compromised) agent's identity: its exports are allowed in its own partition, its weights
   // writer is not, nor exports in another agent's partition.
