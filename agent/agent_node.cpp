@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <iterator>
 #include <map>
 #include <mutex>
@@ -137,7 +138,11 @@ struct AgentNode::Impl {
         wake = true;
       inbox.push_back(std::move(e));
     }
-    if (wake) signal.notify();
+    if (!wake) return;
+    if (rounds_on_dds)
+      try_advance();
+    else
+      signal.notify();
   }
   // Export scope (dds.export_scope radio): the agents whose export partitions this agent
   // subscribes to, sorted; when it changes: agent/export_scope.hpp.
@@ -155,10 +160,12 @@ struct AgentNode::Impl {
     std::sort(want.begin(), want.end());
     want.erase(std::unique(want.begin(), want.end()), want.end());
     std::optional<std::vector<uint32_t>> next = rescope(scope, std::move(want), cfg.dds.export_slack);
-    if (!next) return;
-    subscribe_exports(*next);
-    scope = std::move(*next);
-    ++scope_changes;
+    if (!next) {
+      scope_wanted.reset();  // one asked for earlier and not made yet is no longer wanted
+      return;
+    }
+    scope_wanted = std::move(next);  // subscribed to by the main thread (endpoint_work)
+    main_needed = true;
   }
 
   bool by_topic() const { return config::per_agent_topics(cfg.dds); }
@@ -220,7 +227,10 @@ struct AgentNode::Impl {
 
   explicit Impl(NodeOptions o) : opt(std::move(o)), cfg(opt.config) {}
   // DDS endpoints go first: their listener threads use the inbox and the core declared below them.
-  ~Impl() { drop_dds(); }
+  ~Impl() {
+    std::lock_guard<std::mutex> lk(state_mu);  // no round on a DDS thread uses them meanwhile
+    drop_dds();
+  }
   void drop_dds() {
     perception_in.reset();
     if (exports_in) exports_of_dropped += exports_in->counters().messages.load();
@@ -291,6 +301,7 @@ struct AgentNode::Impl {
                                std::to_string(cfg.world.num_agents()) + " agents");
     core = std::make_unique<AgentCore>(id, cfg.agent, cfg.world, cfg.feature_set(), make_policy(cfg));
     core->set_synchronous(!opt.asynchronous);
+    rounds_on_dds = !opt.asynchronous && cfg.agent.round_thread == config::RoundThread::kDds;
     if (!opt.policy_file.empty()) {
       policy::Weights w = policy::load_safetensors(opt.policy_file);
       if (w.version == 0) w.version = 1;  // as the coordinator hands such a file out
@@ -352,8 +363,9 @@ struct AgentNode::Impl {
     const std::string own_partition = by_topic() ? "" : dds::perception_partition(id);
     const std::string own_topic = by_topic() ? dds::agent_topic<Perception>(id) : "";
     // Over UDP (the profiles' comment on round traffic says why).
-    return std::make_unique<dds::Reader<Perception>>(*participant, &signal, nullptr, 1000, own_partition, own_topic,
-                                                     dds::Delivery::kTransport);
+    return std::make_unique<dds::Reader<Perception>>(
+        *participant, &signal, nullptr, 1000, own_partition, own_topic, dds::Delivery::kTransport, std::nullopt,
+        rounds_on_dds ? std::function<void()>([this] { try_advance(); }) : nullptr);
   }
   // A topic per agent: a reader per neighbour, which the transports serve faster (dds::Delivery).
   std::unique_ptr<dds::Writer<Export>> make_export_writer() {
@@ -711,7 +723,15 @@ struct AgentNode::Impl {
     gate_waits_given_up = n;
   }
 
-  void run_round(const Perception& p) {
+  // A synchronous round in progress: from its perception until its decision is written.
+  struct ActiveRound {
+    Perception p;
+    bool policy_phase = false;  // its exports are in (or their deadline passed): waiting for the weights asked for
+    Clock::time_point deadline, notice_at, wait_start;
+  };
+  std::optional<ActiveRound> active;
+
+  void begin_round(const Perception& p) {
     note_filter_gate();
     Export e;
     try {
@@ -731,81 +751,104 @@ struct AgentNode::Impl {
     resend.round_started(p.episode, p.round, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     publish_export(std::move(e));
     last_round = p.round;
-    uint32_t missing = 0;
-    if (!opt.asynchronous) {
-      // Wait for the neighbours' exports of this round, and for the weights asked for.
-      const double wait_ms = p.min_policy_version > 0 ? 1000 * kDeterministicWaitS : cfg.agent.export_deadline_ms;
-      const auto deadline = Clock::now() + std::chrono::microseconds(static_cast<int64_t>(wait_ms * 1000));
-      pump();
-      {
-        std::lock_guard<std::mutex> lk(inbox_mu);
-        await_ids.clear();
-        for (const auto& n : p.neighbours) {
-          auto it = latest.find(n.id);
-          if (it == latest.end() || it->second.run != p.run || it->second.episode != p.episode ||
-              it->second.round != p.round)
-            await_ids.insert(n.id);
-        }
-        for (const auto& e : inbox)
-          await_ids.erase(e.run == p.run && e.episode == p.episode && e.round == p.round ? e.agent_id : ~0u);
-        await_run = p.run;
-        await_episode = p.episode;
-        await_round = p.round;
-        awaiting = !await_ids.empty();
+    if (opt.asynchronous) {
+      uint32_t missing = 0;
+      decide(p, round_exports(p, missing));
+      return;
+    }
+    // Wait for the neighbours' exports of this round, and for the weights asked for.
+    const double wait_ms = p.min_policy_version > 0 ? 1000 * kDeterministicWaitS : cfg.agent.export_deadline_ms;
+    ActiveRound a;
+    a.p = p;
+    a.deadline = Clock::now() + std::chrono::microseconds(static_cast<int64_t>(wait_ms * 1000));
+    pump();
+    {
+      std::lock_guard<std::mutex> lk(inbox_mu);
+      await_ids.clear();
+      for (const auto& n : p.neighbours) {
+        auto it = latest.find(n.id);
+        if (it == latest.end() || it->second.run != p.run || it->second.episode != p.episode ||
+            it->second.round != p.round)
+          await_ids.insert(n.id);
       }
-      const auto wait_start = Clock::now();
-      // The exports already in the inbox left await_ids above and will wake no one: take them in
-      // before the first look (else a round whose last missing exports were already in the inbox
-      // sleeps to the deadline).
-      // A long wait is told while it lasts (once), naming whom it waits for.
-      auto notice_at = wait_start + std::chrono::milliseconds(static_cast<int64_t>(1000 * kStallNoticeS));
-      while (!stopping) {
-        pump();
-        round_exports(p, missing);
-        if (missing == 0 || Clock::now() >= deadline || new_run_announced()) break;
-        if (Clock::now() >= notice_at) {
+      // The exports already in the inbox leave await_ids here and will wake no one: the first
+      // look at the round (progress_round, right after) takes them in (else a round whose last
+      // missing exports were already in the inbox would sleep to the deadline).
+      for (const auto& x : inbox)
+        await_ids.erase(x.run == p.run && x.episode == p.episode && x.round == p.round ? x.agent_id : ~0u);
+      await_run = p.run;
+      await_episode = p.episode;
+      await_round = p.round;
+      awaiting = !await_ids.empty();
+    }
+    a.wait_start = Clock::now();
+    // A long wait is told while it lasts (once), naming whom it waits for.
+    a.notice_at = a.wait_start + std::chrono::milliseconds(static_cast<int64_t>(1000 * kStallNoticeS));
+    active = std::move(a);
+    progress_round();
+  }
+
+  // Takes the round in progress as far as its inputs allow: to its decision once this round's
+  // exports of its neighbours are in (or their deadline has passed) and the policy version it asks
+  // for is installed (or kDeterministicWaitS has passed).
+  void progress_round() {
+    if (!active) return;
+    ActiveRound& a = *active;
+    const Perception& p = a.p;
+    uint32_t missing = 0;
+    if (!a.policy_phase) {
+      pump();
+      round_exports(p, missing);
+      if (missing > 0 && Clock::now() < a.deadline && !new_run_announced()) {
+        if (Clock::now() >= a.notice_at) {
           log("round " + std::to_string(p.episode) + "/" + std::to_string(p.round) + ": still waiting for exports after " +
               std::to_string(kStallNoticeS) + " s: " + describe_missing(p));
-          notice_at = deadline;
+          a.notice_at = a.deadline;
         }
-        signal.wait_until(std::min({deadline, notice_at, resend_at}));
-        resend_export_if_due();
+        return;
       }
       {
         std::lock_guard<std::mutex> lk(inbox_mu);
         awaiting = false;
       }
-      if (seconds_since(wait_start) > 1.0 || (missing > 0 && p.min_policy_version > 0))
+      if (seconds_since(a.wait_start) > 1.0 || (missing > 0 && p.min_policy_version > 0))
         log("round " + std::to_string(p.episode) + "/" + std::to_string(p.round) + ": waited " +
-            std::to_string(seconds_since(wait_start)) + " s for exports, " + std::to_string(missing) + " missing (" +
+            std::to_string(seconds_since(a.wait_start)) + " s for exports, " + std::to_string(missing) + " missing (" +
             describe_missing(p) + ")");
-      const auto wstart = Clock::now();
-      const auto wdeadline = wstart + std::chrono::milliseconds(static_cast<int64_t>(1000 * kDeterministicWaitS));
-      bool told = false;
-      while (!stopping && core->policy().version() < p.min_policy_version && Clock::now() < wdeadline &&
-             !new_run_announced()) {
-        signal.wait_until(std::min(Clock::now() + std::chrono::milliseconds(50), resend_at));
-        resend_export_if_due();
-        pump();
-        if (!told && seconds_since(wstart) > kStallNoticeS) {
-          told = true;
-          log("round " + std::to_string(p.episode) + "/" + std::to_string(p.round) +
-              ": still waiting for policy version " + std::to_string(p.min_policy_version) + " after " +
-              std::to_string(kStallNoticeS) + " s (have " + std::to_string(core->policy().version()) + ")");
-        }
-      }
-      if (new_run_announced()) return;  // the coordinator that asked is gone: no decision
-      if (core->policy().version() < p.min_policy_version)
-        log("deciding with policy version " + std::to_string(core->policy().version()) + " < " +
-            std::to_string(p.min_policy_version) + " asked for");
+      a.policy_phase = true;
+      a.wait_start = Clock::now();
+      a.deadline = a.wait_start + std::chrono::milliseconds(static_cast<int64_t>(1000 * kDeterministicWaitS));
+      a.notice_at = a.wait_start + std::chrono::milliseconds(static_cast<int64_t>(1000 * kStallNoticeS));
     }
-    decided = core->decide(round_exports(p, missing));
+    if (core->policy().version() < p.min_policy_version && Clock::now() < a.deadline && !new_run_announced()) {
+      if (Clock::now() >= a.notice_at) {
+        a.notice_at = a.deadline;
+        log("round " + std::to_string(p.episode) + "/" + std::to_string(p.round) + ": still waiting for policy version " +
+            std::to_string(p.min_policy_version) + " after " + std::to_string(kStallNoticeS) + " s (have " +
+            std::to_string(core->policy().version()) + ")");
+      }
+      return;
+    }
+    const ActiveRound done = std::move(a);
+    active.reset();
+    if (new_run_announced()) return;  // the coordinator that asked is gone: no decision
+    if (core->policy().version() < done.p.min_policy_version)
+      log("deciding with policy version " + std::to_string(core->policy().version()) + " < " +
+          std::to_string(done.p.min_policy_version) + " asked for");
+    decide(done.p, round_exports(done.p, missing));
+  }
+
+  void decide(const Perception& p, const std::vector<Export>& exports) {
+    if (advancing_on_dds) ++decided_on_dds;
+    decided = core->decide(exports);
     decision_out->write(*decided);
     if (!opt.asynchronous) watch_silent_readers(p);
   }
 
   // After a round: the readers of neighbours in range that are matched and silent
-  // (agent/silence_watch.hpp) are made again, and the participant too when two neighbours' stay so.
+  // (agent/silence_watch.hpp) are made again (by the main thread: endpoint_work()), and the
+  // participant too when two neighbours' stay so.
+  std::vector<uint32_t> silent_readers;  // to make again
   void watch_silent_readers(const Perception& p) {
     if (!by_topic() || config::rematch_after_s(cfg.dds) <= 0) return;
     uint32_t lost = 0;
@@ -814,31 +857,123 @@ struct AgentNode::Impl {
       if (it == export_readers.end()) continue;
       auto& r = it->second;
       if (silence.silent(n.id, r->matched() > 0, r->counters().messages.load(), seconds_since(t0))) {
-        exports_of_dropped += r->counters().messages.load();
-        r = make_neighbour_reader(n.id);
-        ++endpoints_remade;
-        log("made the export reader of agent " + std::to_string(n.id) + " again: matched, it had heard nothing for " +
-            std::to_string(kSilentRounds) + " rounds and " + std::to_string(static_cast<int>(kSilentS)) + " s (" +
-            std::to_string(endpoints_remade) + " so far)");
+        silent_readers.push_back(n.id);
+        main_needed = true;
       }
       if (silence.silenced(n.id) >= kSilentRemakes) ++lost;
     }
-    if (lost >= 2 && rejoin_why.empty())
+    if (lost >= 2 && rejoin_why.empty()) {
       rejoin_why = "the readers of " + std::to_string(lost) + " neighbours stayed silent after being made again";
+      main_needed = true;
+    }
+  }
+
+  // What a round run on a DDS thread leaves to the main thread, which alone makes and deletes
+  // endpoints (Fast DDS forbids it in listeners): a change of export scope, readers to make again.
+  void endpoint_work() {
+    main_needed = false;
+    if (scope_wanted) {
+      std::vector<uint32_t> next = std::move(*scope_wanted);
+      scope_wanted.reset();
+      subscribe_exports(next);
+      scope = std::move(next);
+      ++scope_changes;
+    }
+    for (uint32_t u : silent_readers) {
+      auto it = export_readers.find(u);
+      if (it == export_readers.end()) continue;
+      exports_of_dropped += it->second->counters().messages.load();
+      it->second = make_neighbour_reader(u);
+      ++endpoints_remade;
+      log("made the export reader of agent " + std::to_string(u) + " again: matched, it had heard nothing for " +
+          std::to_string(kSilentRounds) + " rounds and " + std::to_string(static_cast<int>(kSilentS)) + " s (" +
+          std::to_string(endpoints_remade) + " so far)");
+    }
+    silent_readers.clear();
+  }
+
+  // True when the newest perception's round may start: none is in progress and its episode is
+  // the current one.
+  bool round_ready() {
+    if (active || !pending || !episode_started) return false;
+    if (pending->run != current_run) return false;  // a new coordinator's: wait for its episode start
+    if (pending->episode != core->episode()) {
+      if (pending->episode < core->episode()) pending.reset();  // a past episode
+      return false;                                             // a future one: wait for its start
+    }
+    return true;
+  }
+  void start_round_if_due() {
+    if (!round_ready()) return;
+    Perception p = std::move(*pending);
+    pending.reset();
+    stop_resending();
+    begin_round(p);
+  }
+
+  // Synchronous rounds run on the DDS thread whose message lets them go on (agent.round_thread
+  // dds): the perception's, then the last awaited export's. The main thread keeps the timers
+  // (deadlines, re-sends, heartbeats) and the endpoints. `state_mu` guards the agent's state: the
+  // main thread holds it except while it waits; a DDS thread only tries it (it never waits for
+  // the main thread, which may be deleting that thread's reader) and, when it is taken, wakes the
+  // main thread instead. Saves the main thread's ~2.3 wake-ups per round (bench/README.md).
+  std::mutex state_mu;
+  bool rounds_on_dds = false;                               // set in setup()
+  bool rounds_closed = false;                               // run() has returned
+  bool main_needed = false;                                 // endpoint_work() or a rejoin waits
+  std::optional<std::vector<uint32_t>> scope_wanted;        // the export scope to subscribe to
+  Clock::time_point main_wakes_at = Clock::time_point::min();  // when the main thread's wait ends
+  bool advancing_on_dds = false;                               // in try_advance()
+  uint64_t decided_on_dds = 0, main_wakes = 0;                 // for the exit line
+
+  // The soonest timer of the round in progress and the export re-send.
+  Clock::time_point next_timer() const {
+    Clock::time_point t = resend_at;
+    if (active) t = std::min({t, active->deadline, active->notice_at});
+    return t;
+  }
+  // From a DDS thread, after a message that may let a round start or go on.
+  void try_advance() {
+    std::unique_lock<std::mutex> lk(state_mu, std::try_to_lock);
+    if (!lk.owns_lock()) {  // the main thread (or another DDS thread) is at it: it looks again
+      signal.notify();
+      return;
+    }
+    if (stopping || rounds_closed) return;
+    advancing_on_dds = true;
+    pump();
+    progress_round();
+    if (!active) apply_episode_start();
+    start_round_if_due();
+    advancing_on_dds = false;
+    const bool wake = main_needed || next_timer() < main_wakes_at || shutdown;
+    lk.unlock();
+    if (wake) signal.notify();
   }
 
   int run() {
+    std::unique_lock<std::mutex> state(state_mu);
     setup();
     heartbeat(true);
     auto next_tick = Clock::now();
     while (!stopping && !shutdown) {
       if (opt.asynchronous) {
-        signal.wait_until(next_tick);
+        main_wakes_at = next_tick;
       } else {
-        signal.wait_until(std::min(Clock::now() + std::chrono::milliseconds(200), resend_at));
+        main_wakes_at = std::min(Clock::now() + std::chrono::milliseconds(200), next_timer());
       }
+      state.unlock();
+      signal.wait_until(main_wakes_at);
+      state.lock();
+      ++main_wakes;
       resend_export_if_due();
       pump();
+      progress_round();
+      if (main_needed) endpoint_work();
+      if (active) {
+        heartbeat(false);
+        continue;
+      }
       apply_episode_start();
       heartbeat(false);
       rematch_endpoints();
@@ -863,21 +998,14 @@ struct AgentNode::Impl {
             link_state() + ")");
         link_notice_at = Clock::now() + std::chrono::seconds(kLinkNoticeS);
       }
-      if (!pending || !episode_started) continue;
-      if (pending->run != current_run) continue;  // a new coordinator's: wait for its episode start
-      if (pending->episode != core->episode()) {
-        if (pending->episode < core->episode()) pending.reset();  // a past episode
-        continue;                                                 // a future one: wait for its start
-      }
       if (opt.asynchronous) {
-        if (Clock::now() < next_tick) continue;
+        if (!round_ready() || Clock::now() < next_tick) continue;
         next_tick = Clock::now() + std::chrono::microseconds(static_cast<int64_t>(cfg.agent.async_period_s * 1e6));
       }
-      Perception p = std::move(*pending);
-      pending.reset();
-      stop_resending();
-      run_round(p);
+      start_round_if_due();
+      if (main_needed) endpoint_work();
     }
+    rounds_closed = true;
     heartbeat(true);
     // Let recorders and the coordinator get the last round's messages before the writers go.
     export_out->wait_acked(1.0);
@@ -889,14 +1017,17 @@ struct AgentNode::Impl {
     std::snprintf(heard, sizeof heard,
                   "; exports heard %.2f per round over %llu rounds (scope %s by %s, %llu changes, %llu re-sent); "
                   "%llu decisions re-sent; %llu endpoints made again, the participant %llu times; "
-                  "%llu writes failed, %llu slow; %d participants known",
+                  "%llu writes failed, %llu slow; %llu rounds decided on a DDS thread, the main thread woke %llu "
+                  "times; %d participants known",
                   rounds_run ? double(exports_heard()) / double(rounds_run) : 0.0,
                   static_cast<unsigned long long>(rounds_run), config::to_string(cfg.dds.export_scope).c_str(),
                   by_topic() ? "topic" : "partition", static_cast<unsigned long long>(scope_changes),
                   static_cast<unsigned long long>(exports_resent), static_cast<unsigned long long>(decisions_resent),
                   static_cast<unsigned long long>(endpoints_remade),
                   static_cast<unsigned long long>(participants_remade), static_cast<unsigned long long>(dds::process_writes().failed.load()),
-                  static_cast<unsigned long long>(dds::process_writes().slow.load()), participant->remote_participants());
+                  static_cast<unsigned long long>(dds::process_writes().slow.load()),
+                  static_cast<unsigned long long>(decided_on_dds), static_cast<unsigned long long>(main_wakes),
+                  participant->remote_participants());
     log(std::string(shutdown ? "shutdown by the coordinator" : "stopped") + "; peak RSS " +
         std::to_string(ru.ru_maxrss / 1024) + " MB" + heard);
     return 0;

@@ -21,6 +21,7 @@
 #                        | topic: dds.scope_by, per-agent traffic in a partition of one topic or on
 #                        a topic of its own per agent
 #   FIRL_BENCH_DDS       more dds keys for every run, e.g. "filter_exports: false" (an A/B)
+#   FIRL_BENCH_AGENT     more agent keys for every run, e.g. "round_thread: main" (an A/B)
 # The world is the case study's lattice (200 m cells), grown with N (5x5, 5x10, 10x10, 10x20),
 # so density is the same at every N.
 set -euo pipefail
@@ -70,7 +71,7 @@ run_one() {  # n mode profile scope
   cat > "$dir/swarm.yaml" <<YAML
 world: {lattice_rows: $rows, lattice_cols: $cols}
 episode: {rounds: $ROUNDS, episodes: $EPISODES}
-agent: {policy: $POLICY, export_deadline_ms: 5000}
+agent: {policy: $POLICY, export_deadline_ms: 5000${FIRL_BENCH_AGENT:+, $FIRL_BENCH_AGENT}}
 coordinator: {discovery_timeout_s: $DISC, decision_deadline_ms: 10000}
 dds: {$dds}
 launch: {mode: eval, agents: $mode, out: $dir/run, max_restarts: 0$server}

@@ -55,6 +55,9 @@ enum class Method { kFirl, kGnn, kMlp };
 enum class FeatureSet { kFirl, kNoField };
 // How an agent chooses its action.
 enum class PolicyKind { kFieldFollowing, kLearned, kRandom };
+// Which thread runs an agent's synchronous round: the DDS thread that delivers the message letting
+// it go on (its perception, then the last awaited export), or the main thread, woken by it.
+enum class RoundThread { kDds, kMain };
 
 struct AgentConfig {
   PolicyKind policy = PolicyKind::kLearned;  // learned: waits for weights; falls back to field-following until then
@@ -62,6 +65,7 @@ struct AgentConfig {
   double neighbour_timeout_s = 5.0;          // ... or for more seconds (asynchronous mode)
   double export_deadline_ms = 200.0;         // sync mode: wait this long for neighbours' exports
   double async_period_s = 1.0;               // async mode: round period
+  RoundThread round_thread = RoundThread::kDds;  // sync mode (agent/agent_node.cpp, try_advance)
   double epsilon = 0.0;                      // exploration when deployed (training gets it by control)
   std::string policy_file;                   // optional safetensors policy to load at start
 };
@@ -275,6 +279,7 @@ inline double rematch_after_s(const DdsConfig& d) {
   return d.profile == Profile::kDiscoveryServer ? d.rematch_after_s : 0.0;
 }
 std::string to_string(PolicyKind p);
+std::string to_string(RoundThread t);
 Method parse_method(const std::string& s);  // throws ConfigError naming the allowed values
 
 }  // namespace firl::config

@@ -238,6 +238,7 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
   ag.positive("neighbour_timeout_s", cfg.agent.neighbour_timeout_s);
   ag.positive("export_deadline_ms", cfg.agent.export_deadline_ms);
   ag.positive("async_period_s", cfg.agent.async_period_s);
+  ag.choice<RoundThread>("round_thread", cfg.agent.round_thread, {{"dds", RoundThread::kDds}, {"main", RoundThread::kMain}});
   ag.fraction("epsilon", cfg.agent.epsilon);
   ag.string("policy_file", cfg.agent.policy_file);
   ag.finish();
@@ -467,6 +468,8 @@ std::string to_string(PolicyKind p) {
   return "?";
 }
 
+std::string to_string(RoundThread t) { return t == RoundThread::kDds ? "dds" : "main"; }
+
 Method parse_method(const std::string& s) {
   if (s == "firl") return Method::kFirl;
   if (s == "gnn") return Method::kGnn;
@@ -529,6 +532,7 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "neighbour_timeout_s" << YAML::Value << a.neighbour_timeout_s;
   e << YAML::Key << "export_deadline_ms" << YAML::Value << a.export_deadline_ms;
   e << YAML::Key << "async_period_s" << YAML::Value << a.async_period_s;
+  e << YAML::Key << "round_thread" << YAML::Value << to_string(a.round_thread);
   e << YAML::Key << "epsilon" << YAML::Value << a.epsilon;
   e << YAML::Key << "policy_file" << YAML::Value << a.policy_file;
   e << YAML::EndMap;

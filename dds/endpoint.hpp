@@ -208,10 +208,16 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   // `topic_name` (optional): as for the Writer. `recipient` (optional, exports only): the reader
   // is agent `recipient`'s, and takes only the exports that name it or no one; writers filter
   // for it before they send where Fast DDS can (recipient_filter.hpp says where).
+  // `on_data` (optional): called on the DDS thread after each batch of messages was queued (or
+  // handed to `callback`), instead of notifying `signal`, which then hears of matches only.
   Reader(Participant& p, Signal* signal = nullptr, Callback callback = nullptr, size_t max_queue = 100000,
          const std::string& partition = "", const std::string& topic_name = "", Delivery delivery = Delivery::kAuto,
-         std::optional<uint32_t> recipient = std::nullopt)
-      : participant_(p), signal_(signal), callback_(std::move(callback)), max_queue_(max_queue) {
+         std::optional<uint32_t> recipient = std::nullopt, std::function<void()> on_data = nullptr)
+      : participant_(p),
+        signal_(signal),
+        callback_(std::move(callback)),
+        on_data_(std::move(on_data)),
+        max_queue_(max_queue) {
     namespace fdds = eprosima::fastdds::dds;
     const std::string name = topic_name.empty() ? Traits::kName : topic_name;
     fdds::Topic* topic = p.topic(name, new typename Traits::PubSub());
@@ -309,7 +315,11 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
         queue_.push_back(std::move(m));
       }
     }
-    if (any && signal_ != nullptr) signal_->notify();
+    if (!any) return;
+    if (on_data_)
+      on_data_();
+    else if (signal_ != nullptr)
+      signal_->notify();
   }
   // The participants of the writers it is matched with, sorted.
   std::vector<std::string> matched_participants() const { return matched_with_.get(); }
@@ -332,6 +342,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   Participant& participant_;
   Signal* signal_;
   Callback callback_;
+  std::function<void()> on_data_;
   size_t max_queue_;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   eprosima::fastdds::dds::Subscriber* own_subscriber_ = nullptr;

@@ -32,6 +32,7 @@ agent:
   neighbour_timeout_s: 5
   export_deadline_ms: 200
   async_period_s: 1.0
+  round_thread: dds     # dds: a synchronous round runs on the DDS thread that lets it go on | main
   epsilon: 0.0
 network:
   hidden: 256

@@ -285,3 +285,13 @@ TEST(Config, ExportAudienceCoversOneRoundOfClosing) {
   EXPECT_FALSE(load_string(to_yaml(load_string("dds: {filter_exports: false}\n"))).dds.filter_exports);
   EXPECT_NE(error_of("dds:\n  filter_exports: maybe\n").find("key 'filter_exports'"), std::string::npos);
 }
+
+// agent.round_thread: dds by default, main on request, kept through to_yaml, anything else named.
+TEST(Config, RoundThreadIsDdsOrMain) {
+  EXPECT_EQ(load_string("").agent.round_thread, RoundThread::kDds);
+  EXPECT_EQ(load_string(to_yaml(load_string("agent: {round_thread: main}\n"))).agent.round_thread, RoundThread::kMain);
+  EXPECT_EQ(load_string(to_yaml(load_string(""))).agent.round_thread, RoundThread::kDds);
+  const std::string e = error_of("agent:\n  round_thread: listener\n");
+  EXPECT_NE(e.find("key 'round_thread'"), std::string::npos) << e;
+  EXPECT_NE(e.find("listener"), std::string::npos) << e;
+}
