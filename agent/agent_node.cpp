@@ -112,9 +112,10 @@ struct AgentNode::Impl {
   Clock::time_point last_perception = Clock::now();
   bool told_waiting = false;        // "waiting for the coordinator" logged since the last perception
 
-  // Exports arrive on the DDS listener thread. They queue here, and the main thread is woken only
-  // when the last awaited neighbour export of the current round has come: one wake-up per round
-  // instead of one per export. Between rounds nothing wakes it: the next perception drains them.
+  // Exports arrive on the DDS listener thread. They queue here, and the round goes on only when
+  // the last awaited neighbour export of the current round has come (try_advance on that thread,
+  // or a wake-up of the main thread): once per round instead of once per export. Between rounds
+  // they wait: the next perception drains them.
   std::mutex inbox_mu;
   std::vector<Export> inbox;
   bool awaiting = false;
@@ -856,6 +857,9 @@ struct AgentNode::Impl {
       auto it = export_readers.find(n.id);
       if (it == export_readers.end()) continue;
       auto& r = it->second;
+      // One to be made again is left alone until it is: the old reader's count would otherwise
+      // become the new one's baseline, and its first difference look like hearing.
+      if (std::find(silent_readers.begin(), silent_readers.end(), n.id) != silent_readers.end()) continue;
       if (silence.silent(n.id, r->matched() > 0, r->counters().messages.load(), seconds_since(t0))) {
         silent_readers.push_back(n.id);
         main_needed = true;
@@ -914,12 +918,17 @@ struct AgentNode::Impl {
   // Synchronous rounds run on the DDS thread whose message lets them go on (agent.round_thread
   // dds): the perception's, then the last awaited export's. The main thread keeps the timers
   // (deadlines, re-sends, heartbeats) and the endpoints. `state_mu` guards the agent's state: the
-  // main thread holds it except while it waits; a DDS thread only tries it (it never waits for
-  // the main thread, which may be deleting that thread's reader) and, when it is taken, wakes the
-  // main thread instead. Saves the main thread's ~2.3 wake-ups per round (bench/README.md).
+  // main thread holds it except while it waits (so also while it asks for an id, and through the
+  // last acknowledgements at its end); a DDS thread only tries it (it never waits for the main
+  // thread, which may be deleting that thread's reader) and, when it is taken, wakes the main
+  // thread instead. Saves the main thread two wake-ups per round (bench/README.md, session 22).
+  // A round waiting for a rejoin is left to the main thread, which rejoins first.
+  // t_holds_state: this thread holds state_mu (a write it makes can reach one of the agent's own
+  // readers on the same thread, by intra-process delivery: it must not try the lock again).
+  static thread_local bool t_holds_state;
   std::mutex state_mu;
   bool rounds_on_dds = false;                               // set in setup()
-  bool rounds_closed = false;                               // run() has returned
+  bool rounds_closed = false;                               // run() has ended
   bool main_needed = false;                                 // endpoint_work() or a rejoin waits
   std::optional<std::vector<uint32_t>> scope_wanted;        // the export scope to subscribe to
   Clock::time_point main_wakes_at = Clock::time_point::min();  // when the main thread's wait ends
@@ -934,25 +943,37 @@ struct AgentNode::Impl {
   }
   // From a DDS thread, after a message that may let a round start or go on.
   void try_advance() {
-    std::unique_lock<std::mutex> lk(state_mu, std::try_to_lock);
+    std::unique_lock<std::mutex> lk;
+    if (!t_holds_state) lk = std::unique_lock<std::mutex>(state_mu, std::try_to_lock);
     if (!lk.owns_lock()) {  // the main thread (or another DDS thread) is at it: it looks again
       signal.notify();
       return;
     }
     if (stopping || rounds_closed) return;
-    advancing_on_dds = true;
+    t_holds_state = advancing_on_dds = true;
     pump();
     progress_round();
     if (!active) apply_episode_start();
-    start_round_if_due();
-    advancing_on_dds = false;
-    const bool wake = main_needed || next_timer() < main_wakes_at || shutdown;
+    if (rejoin_why.empty()) start_round_if_due();
+    t_holds_state = advancing_on_dds = false;
+    const bool wake = main_needed || next_timer() < main_wakes_at || shutdown || !rejoin_why.empty();
     lk.unlock();
     if (wake) signal.notify();
   }
 
   int run() {
     std::unique_lock<std::mutex> state(state_mu);
+    t_holds_state = true;
+    // However run() ends (setup or a rejoin can throw), no DDS thread runs a round after it.
+    struct Close {
+      Impl& self;
+      std::unique_lock<std::mutex>& state;
+      ~Close() {
+        if (!state.owns_lock()) state.lock();
+        self.rounds_closed = true;
+        t_holds_state = false;
+      }
+    } close{*this, state};
     setup();
     heartbeat(true);
     auto next_tick = Clock::now();
@@ -962,9 +983,11 @@ struct AgentNode::Impl {
       } else {
         main_wakes_at = std::min(Clock::now() + std::chrono::milliseconds(200), next_timer());
       }
+      t_holds_state = false;
       state.unlock();
       signal.wait_until(main_wakes_at);
       state.lock();
+      t_holds_state = true;
       ++main_wakes;
       resend_export_if_due();
       pump();
@@ -1005,7 +1028,6 @@ struct AgentNode::Impl {
       start_round_if_due();
       if (main_needed) endpoint_work();
     }
-    rounds_closed = true;
     heartbeat(true);
     // Let recorders and the coordinator get the last round's messages before the writers go.
     export_out->wait_acked(1.0);
@@ -1033,6 +1055,8 @@ struct AgentNode::Impl {
     return 0;
   }
 };
+
+thread_local bool AgentNode::Impl::t_holds_state = false;
 
 AgentNode::AgentNode(NodeOptions opt) : impl_(std::make_unique<Impl>(std::move(opt))) {}
 AgentNode::~AgentNode() = default;
