@@ -150,8 +150,9 @@ struct AgentNode::Impl {
   std::vector<uint32_t> scope;
   uint64_t scope_changes = 0, rounds_run = 0;
 
-  void scope_exports(const Perception& p) {
-    if (cfg.dds.export_scope != config::ExportScope::kRadio) return;
+  // The export scope `p` asks for, when it differs from the current one (agent/export_scope.hpp).
+  std::optional<std::vector<uint32_t>> scope_for(const Perception& p) const {
+    if (cfg.dds.export_scope != config::ExportScope::kRadio) return std::nullopt;
     std::vector<uint32_t> want;
     want.reserve(p.nearby.size() + p.neighbours.size());
     for (uint32_t u : p.nearby)
@@ -160,13 +161,16 @@ struct AgentNode::Impl {
       if (n.id != id && n.id < cfg.world.num_agents()) want.push_back(n.id);
     std::sort(want.begin(), want.end());
     want.erase(std::unique(want.begin(), want.end()), want.end());
-    std::optional<std::vector<uint32_t>> next = rescope(scope, std::move(want), cfg.dds.export_slack);
-    if (!next) {
-      scope_wanted.reset();  // one asked for earlier and not made yet is no longer wanted
-      return;
-    }
-    scope_wanted = std::move(next);  // subscribed to by the main thread (endpoint_work)
-    main_needed = true;
+    return rescope(scope, std::move(want), cfg.dds.export_slack);
+  }
+  // Subscribes to the scope `p` asks for, before the round's export goes out. On the main thread
+  // only: a round that changes it is left to the main thread (start_round_if_due).
+  void scope_exports(const Perception& p) {
+    std::optional<std::vector<uint32_t>> next = scope_for(p);
+    if (!next) return;
+    subscribe_exports(*next);
+    scope = std::move(*next);
+    ++scope_changes;
   }
 
   bool by_topic() const { return config::per_agent_topics(cfg.dds); }
@@ -368,11 +372,16 @@ struct AgentNode::Impl {
         *participant, &signal, nullptr, 1000, own_partition, own_topic, dds::Delivery::kTransport, std::nullopt,
         rounds_on_dds ? std::function<void()>([this] { try_advance(); }) : nullptr);
   }
-  // A topic per agent: a reader per neighbour, which the transports serve faster (dds::Delivery).
+  // Exports go over the transports, as perceptions do (dds::Delivery): then one receive thread
+  // takes an agent's perceptions and exports in the order they were sent, so that a neighbour's
+  // export of the last round is always in before this round's perception, which its decision
+  // came before (by data-sharing, on a listener thread of its own, it could come after, and Γ
+  // then ran without it: a full training's policy differed from in-process's, session 22).
   std::unique_ptr<dds::Writer<Export>> make_export_writer() {
     return by_topic() ? std::make_unique<dds::Writer<Export>>(*participant, "", dds::agent_topic<Export>(id),
                                                               dds::Delivery::kTransport)
-                      : std::make_unique<dds::Writer<Export>>(*participant, dds::export_partition(id));
+                      : std::make_unique<dds::Writer<Export>>(*participant, dds::export_partition(id),
+                                                              std::string(), dds::Delivery::kTransport);
   }
   std::unique_ptr<dds::Reader<Export>> make_neighbour_reader(uint32_t u) {
     return std::make_unique<dds::Reader<Export>>(*participant, nullptr, [this](Export&& e) { on_export(std::move(e)); },
@@ -483,7 +492,7 @@ struct AgentNode::Impl {
     const bool all = cfg.dds.export_scope == config::ExportScope::kAll;
     return std::make_unique<dds::Reader<Export>>(*participant, nullptr, [this](Export&& e) { on_export(std::move(e)); },
                                                  100000, all ? dds::kAllExports : dds::kNoExports, "",
-                                                 dds::Delivery::kAuto, export_recipient());
+                                                 dds::Delivery::kTransport, export_recipient());
   }
 
   // Swaps in new weights between rounds; a bad message is logged and the current policy kept.
@@ -873,16 +882,9 @@ struct AgentNode::Impl {
   }
 
   // What a round run on a DDS thread leaves to the main thread, which alone makes and deletes
-  // endpoints (Fast DDS forbids it in listeners): a change of export scope, readers to make again.
+  // endpoints (Fast DDS forbids it in listeners): readers to make again.
   void endpoint_work() {
     main_needed = false;
-    if (scope_wanted) {
-      std::vector<uint32_t> next = std::move(*scope_wanted);
-      scope_wanted.reset();
-      subscribe_exports(next);
-      scope = std::move(next);
-      ++scope_changes;
-    }
     for (uint32_t u : silent_readers) {
       auto it = export_readers.find(u);
       if (it == export_readers.end()) continue;
@@ -909,6 +911,14 @@ struct AgentNode::Impl {
   }
   void start_round_if_due() {
     if (!round_ready()) return;
+    // A round whose scope changes runs on the main thread, which subscribes before the export goes
+    // out, as with agent.round_thread main: deferred, a new neighbour's reader could match too
+    // late for the export Γ needs a round later (a full training's policy then differed from
+    // in-process's, session 22).
+    if (advancing_on_dds && scope_for(*pending)) {
+      main_needed = true;
+      return;
+    }
     Perception p = std::move(*pending);
     pending.reset();
     stop_resending();
@@ -930,7 +940,6 @@ struct AgentNode::Impl {
   bool rounds_on_dds = false;                               // set in setup()
   bool rounds_closed = false;                               // run() has ended
   bool main_needed = false;                                 // endpoint_work() or a rejoin waits
-  std::optional<std::vector<uint32_t>> scope_wanted;        // the export scope to subscribe to
   Clock::time_point main_wakes_at = Clock::time_point::min();  // when the main thread's wait ends
   bool advancing_on_dds = false;                               // in try_advance()
   uint64_t decided_on_dds = 0, main_wakes = 0;                 // for the exit line

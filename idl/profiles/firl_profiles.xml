@@ -146,8 +146,13 @@
          perception cost two acknowledgement datagrams. Best-effort over UDP: 100 agents 30.1 / 30.2
          rounds/s against 26.7 / 28.3, 25 agents 249.6 / 252.7 against 245.3 / 238.7 (session 18).
          Exports and decisions are bounded, unkeyed types (idl/firl.idl), so between
-         processes of one host Fast DDS delivers them by data-sharing (its default, AUTO; exports
-         on a topic per agent go over the transports, dds::Delivery): the
+         processes of one host Fast DDS can deliver them by data-sharing (its default, AUTO).
+         Decisions go so. Exports go over the transports (dds::Delivery::kTransport in code):
+         with a reader per neighbour (topics) that was faster since session 17, with one reader
+         (partitions) since rounds run on the receive thread (session 22: 25 agents 308.7-337.2
+         against 251.4-263.9 rounds/s), and the receive thread then takes an agent's exports and
+         perceptions in the order they were sent, which deterministic training needs
+         (agent/agent_node.cpp, make_export_writer). By data-sharing the
          writer's samples sit in a pool in shared memory (/dev/shm/fast_datasharing_*) that its
          readers map, and a write notifies them instead of sending one UDP datagram to each.
          A writer's pool holds its history (max_samples) plus extra_samples, and is reused as a

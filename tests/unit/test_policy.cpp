@@ -1,5 +1,6 @@
 // Unit tests of firl_policy: spec layout, checksum and messages, safetensors files (round trip and
-// every kind of corruption), and EigenQNet against a direct reference of its formulas.
+// every kind of corruption), and EigenQNet against a direct reference of its formulas, and bit for
+// bit the same whatever thread runs it and wherever its buffers lie.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,6 +9,7 @@
 #include <fstream>
 #include <random>
 #include <string>
+#include <thread>
 
 #include "policy/policy_weights.hpp"
 #include "policy/qnet_eigen.hpp"
@@ -336,4 +338,55 @@ TEST(EigenQNet, MatchesReferenceFormula) {
   fp::Weights bad = w;
   bad.tensors[0].data[0] = INFINITY;
   EXPECT_THROW(fp::EigenQNet{bad}, fp::PolicyError);
+}
+
+// A decision is the same bit for bit on every thread and at every address of its inputs and
+// output: an agent decides on its DDS receive thread (agent.round_thread dds), and in-process on
+// the coordinator's thread, and deterministic training needs both to agree. Eigen may peel the
+// unaligned head of a vectorised loop off into scalar code, where a buffer's address modulo the
+// packet size would change the rounding: this checks that no buffer's address does.
+TEST(EigenQNet, SameBitsOnEveryThreadAndAddress) {
+  for (const char* arch : {"gnn", "mlp"}) {
+    fp::Spec spec;  // the case study's: in 3, hidden 256, 256, 54 actions
+    spec.arch = arch;
+    const auto w = random_weights(spec, 21, 0.3f);
+    const fp::EigenQNet net(w);
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<float> u(-2, 2);
+    std::vector<std::vector<float>> x(10, std::vector<float>(3));
+    for (auto& r : x)
+      for (auto& v : r) v = u(rng);
+    std::vector<std::vector<float>> want;  // on this thread, by the vector API, 0..9 neighbours
+    for (size_t n = 0; n < x.size(); ++n) {
+      std::vector<const std::vector<float>*> nb;
+      for (size_t j = 1; j <= n; ++j) nb.push_back(&x[j]);
+      want.push_back(net.q_values(x[0], nb));
+    }
+    const auto same = [&](const float* q, size_t n) {
+      return std::memcmp(q, want[n].data(), want[n].size() * sizeof(float)) == 0;
+    };
+    // Inputs and output at every float offset of a buffer.
+    for (size_t off = 0; off < 16; ++off)
+      for (size_t n = 0; n < x.size(); ++n) {
+        std::vector<float> self(off + 3), nbs(off + 3 * n), out(off + spec.actions);
+        std::copy(x[0].begin(), x[0].end(), self.begin() + off);
+        for (size_t j = 1; j <= n; ++j) std::copy(x[j].begin(), x[j].end(), nbs.begin() + off + 3 * (j - 1));
+        net.q_values(self.data() + off, nbs.data() + off, n, out.data() + off);
+        EXPECT_TRUE(same(out.data() + off, n)) << arch << ": offset " << off << ", " << n << " neighbours";
+      }
+    // Threads whose heaps lie elsewhere, shifted by allocations of their own first.
+    for (size_t shift = 0; shift < 8; ++shift) {
+      bool all = true;
+      std::thread([&] {
+        std::vector<std::vector<char>> junk;
+        for (size_t i = 0; i <= shift; ++i) junk.emplace_back(4 * shift + 3 + 40 * i);
+        for (size_t n = 0; n < x.size(); ++n) {
+          std::vector<const std::vector<float>*> nb;
+          for (size_t j = 1; j <= n; ++j) nb.push_back(&x[j]);
+          all = all && same(net.q_values(x[0], nb).data(), n);
+        }
+      }).join();
+      EXPECT_TRUE(all) << arch << ": thread " << shift;
+    }
+  }
 }
