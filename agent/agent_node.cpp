@@ -168,6 +168,11 @@ struct AgentNode::Impl {
   void scope_exports(const Perception& p) {
     std::optional<std::vector<uint32_t>> next = scope_for(p);
     if (!next) return;
+    if (advancing_on_dds) {  // never: start_round_if_due leaves such a round to the main thread
+      log("export scope change on a DDS thread: left to the main thread's next round");
+      main_needed = true;
+      return;
+    }
     subscribe_exports(*next);
     scope = std::move(*next);
     ++scope_changes;
@@ -372,11 +377,13 @@ struct AgentNode::Impl {
         *participant, &signal, nullptr, 1000, own_partition, own_topic, dds::Delivery::kTransport, std::nullopt,
         rounds_on_dds ? std::function<void()>([this] { try_advance(); }) : nullptr);
   }
-  // Exports go over the transports, as perceptions do (dds::Delivery): then one receive thread
-  // takes an agent's perceptions and exports in the order they were sent, so that a neighbour's
-  // export of the last round is always in before this round's perception, which its decision
-  // came before (by data-sharing, on a listener thread of its own, it could come after, and Γ
-  // then ran without it: a full training's policy differed from in-process's, session 22).
+  // Exports go over the transports, as perceptions do (dds::Delivery): then, with `local` (UDP
+  // on loopback, one host) and barring loss, one receive thread takes an agent's perceptions and
+  // exports in the order they were sent, so that a neighbour's export of the last round is in
+  // before this round's perception, which its decision came before (by data-sharing, on a
+  // listener thread of its own, it could come after, and Γ then ran without it: a full
+  // training's policy differed from in-process's, session 22). With local-shm (exports by
+  // shared memory, perceptions by UDP) or across hosts, the two take different paths.
   std::unique_ptr<dds::Writer<Export>> make_export_writer() {
     return by_topic() ? std::make_unique<dds::Writer<Export>>(*participant, "", dds::agent_topic<Export>(id),
                                                               dds::Delivery::kTransport)
@@ -718,6 +725,7 @@ struct AgentNode::Impl {
     if (!own_export || Clock::now() < resend_at) return;
     write_export(*own_export);
     ++exports_resent;
+    resend.resent();
     resend_interval_ms = resend.next_ms(resend_interval_ms);
     resend_at = Clock::now() + std::chrono::milliseconds(resend_interval_ms);
   }
@@ -932,14 +940,15 @@ struct AgentNode::Impl {
   // last acknowledgements at its end); a DDS thread only tries it (it never waits for the main
   // thread, which may be deleting that thread's reader) and, when it is taken, wakes the main
   // thread instead. Saves the main thread two wake-ups per round (bench/README.md, session 22).
-  // A round waiting for a rejoin is left to the main thread, which rejoins first.
+  // A round waiting for a rejoin is left to the main thread, which rejoins first, and so is one
+  // whose perception changes the export scope (start_round_if_due).
   // t_holds_state: this thread holds state_mu (a write it makes can reach one of the agent's own
   // readers on the same thread, by intra-process delivery: it must not try the lock again).
   static thread_local bool t_holds_state;
   std::mutex state_mu;
   bool rounds_on_dds = false;                               // set in setup()
   bool rounds_closed = false;                               // run() has ended
-  bool main_needed = false;                                 // endpoint_work() or a rejoin waits
+  bool main_needed = false;  // endpoint_work(), a rejoin or a round that changes the scope waits
   Clock::time_point main_wakes_at = Clock::time_point::min();  // when the main thread's wait ends
   bool advancing_on_dds = false;                               // in try_advance()
   uint64_t decided_on_dds = 0, main_wakes = 0;                 // for the exit line

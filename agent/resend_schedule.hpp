@@ -3,7 +3,14 @@
 // - An agent re-sends its newest export until its next round begins (agent/agent_node.cpp): first
 //   after twice the median of its last kWindow round periods (at least 100 ms), then at doubling
 //   intervals up to 1.6 s. A sample lost on the way (a full socket buffer) costs a neighbour about
-//   two rounds, and a round that ends in time re-sends nothing. With a fixed first interval of
+//   two rounds, and a round that ends in time re-sends nothing. A period in which the agent
+//   re-sent (it outlasted the first interval) counts as at most the median so far: under heavy
+//   loss nearly every round waits for a re-send, and counted in full those periods doubled the
+//   interval round after round up to 1.6 s. A swarm that slows down gradually still moves the
+//   median; one slower from its start does from its first period. (Under 30 % loss the
+//   coordinator's repairs, timed by decisions that the agents' re-sends delay, still grow to
+//   their 1.6 s maximum: netns_lossy's patient run took ~3 min instead of ~20 s once exports went
+//   over the lossy transport too, session 22.) With a fixed first interval of
 //   100 ms, every round of a swarm slower than 10 rounds/s re-sent every export (N = 100 on 2
 //   cores: 0.5 re-sends per agent and round, 8 of 19 exports heard per round).
 // - The coordinator sends a round's perception again to each agent whose decision has not come
@@ -31,7 +38,11 @@ class ResendSchedule {
   // A round began at `now_ms` (any monotonic clock, in ms). Only the period between consecutive
   // rounds of one episode counts: an episode start, or a round skipped, starts over.
   void round_started(uint32_t episode, uint32_t round, double now_ms) {
-    if (have_last_ && episode == last_episode_ && round == last_round_ + 1) add(now_ms - last_ms_);
+    if (have_last_ && episode == last_episode_ && round == last_round_ + 1) {
+      const double period = now_ms - last_ms_;
+      add(resent_ && !samples_.empty() ? std::min(period, median_ms()) : period);
+    }
+    resent_ = false;
     have_last_ = true;
     last_episode_ = episode;
     last_round_ = round;
@@ -54,6 +65,8 @@ class ResendSchedule {
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
     return v[v.size() / 2];
   }
+  // The agent re-sent during the round under way.
+  void resent() { resent_ = true; }
   // The wait after a re-send that waited `previous_ms`.
   int next_ms(int previous_ms) const { return std::min(2 * previous_ms, max_ms_); }
 
@@ -61,6 +74,7 @@ class ResendSchedule {
   int min_ms_, max_ms_;
   std::vector<double> samples_;  // newest last
   bool have_last_ = false;
+  bool resent_ = false;
   uint32_t last_episode_ = 0, last_round_ = 0;
   double last_ms_ = 0;
 };

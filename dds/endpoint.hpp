@@ -45,7 +45,9 @@ inline std::string qos_error(const char* what, const std::string& topic) {
 // one receive thread per port for all readers of the participant). A reader per neighbour (dds.scope_by
 // topic) runs faster over the transports: 25 agents 172 against 138 rounds/s, 100 agents 24.6
 // against 15.2 (bench/HISTORY.md, session 17). Since rounds run on the receive thread (session
-// 22), so does one reader of many writers (partitions): 25 agents 308.7-337.2 against 251.4-263.9.
+// 22), so does one reader of many writers (partitions): 25 agents 308.7-337.2 against 251.4-263.9;
+// and one receive thread then takes exports in order with perceptions (agent_node.cpp,
+// make_export_writer).
 enum class Delivery { kAuto, kTransport };
 
 // Counts of what happened on an endpoint, for logs and tests.

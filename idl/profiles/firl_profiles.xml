@@ -150,8 +150,9 @@
          Decisions go so. Exports go over the transports (dds::Delivery::kTransport in code):
          with a reader per neighbour (topics) that was faster since session 17, with one reader
          (partitions) since rounds run on the receive thread (session 22: 25 agents 308.7-337.2
-         against 251.4-263.9 rounds/s), and the receive thread then takes an agent's exports and
-         perceptions in the order they were sent, which deterministic training needs
+         against 251.4-263.9 rounds/s), and with `local` the receive thread then takes an agent's
+         exports and perceptions in the order they were sent (barring loss), which
+         deterministic training needs
          (agent/agent_node.cpp, make_export_writer). By data-sharing the
          writer's samples sit in a pool in shared memory (/dev/shm/fast_datasharing_*) that its
          readers map, and a write notifies them instead of sending one UDP datagram to each.

@@ -16,7 +16,9 @@ add_dependencies(test_trace_equivalence firl-agent firl-coordinator)
 
 # Lossy network (Fast DDS test transport, in a namespace with loopback only; needs root).
 add_test(NAME netns_lossy COMMAND ${CMAKE_CURRENT_LIST_DIR}/netns_lossy.sh ${CMAKE_BINARY_DIR}/bin)
-set_tests_properties(netns_lossy PROPERTIES LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77)
+# 30 % loss of exports too (over the transports since session 22): ~3.5 min, of it ~3 min the
+# patient run, whose repairs grow to 1.6 s (agent/resend_schedule.hpp).
+set_tests_properties(netns_lossy PROPERTIES LABELS system TIMEOUT 900 SKIP_RETURN_CODE 77)
 
 # The same topology in real containers (podman; images from debootstrap, cached by hash).
 if(TARGET firl-learner)

@@ -99,8 +99,23 @@ TEST(DdsFilter, ExportsReachOnlyTheAgentsTheyNameOnATopicPerAgent) {
         });
 }
 
-// By data-sharing (the partitions' default on one host): the readers filter.
+// In partitions over the transports, as the agents' exports go (agent_node.cpp,
+// make_export_writer): the writer filters.
 TEST(DdsFilter, ExportsReachOnlyTheAgentsTheyNameInPartitions) {
+  check(2,
+        [](fdds::Participant& p) {
+          return std::make_unique<fdds::Writer<Export>>(p, fdds::export_partition(9), std::string(),
+                                                        fdds::Delivery::kTransport);
+        },
+        [](fdds::Participant& p, std::optional<uint32_t> me) {
+          return std::make_unique<fdds::Reader<Export>>(p, nullptr, nullptr, 100, fdds::export_partition(9), "",
+                                                        fdds::Delivery::kTransport, me);
+        });
+}
+
+// By data-sharing (the partitions' default on one host, which a reader of the coordinator's or
+// the recorder's may take): the readers filter.
+TEST(DdsFilter, ExportsReachOnlyTheAgentsTheyNameInPartitionsByDataSharing) {
   check(0, [](fdds::Participant& p) { return std::make_unique<fdds::Writer<Export>>(p, fdds::export_partition(9)); },
         [](fdds::Participant& p, std::optional<uint32_t> me) {
           return std::make_unique<fdds::Reader<Export>>(p, nullptr, nullptr, 100, fdds::export_partition(9), "",

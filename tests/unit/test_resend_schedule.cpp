@@ -66,3 +66,34 @@ TEST(ResendSchedule, GivenDurationsAndBoundsTimeTheCoordinatorsRepairs) {
   EXPECT_EQ(r.first_ms(), 240);
   EXPECT_EQ(r.next_ms(1000), 1600);
 }
+
+// Under heavy loss nearly every round waits for a re-send: those periods must not push the first
+// interval up round after round. A swarm slow from its start still gets a long one.
+TEST(ResendSchedule, RoundsThatWaitedForAResendDoNotDoubleTheInterval) {
+  ResendSchedule lossy;
+  double t = 0;
+  lossy.round_started(0, 0, t);
+  t += 60.0;  // one clean round of 60 ms
+  for (uint32_t k = 1; k < 60; ++k) {
+    lossy.round_started(0, k, t);
+    lossy.resent();                              // this round outlasted the first interval...
+    t += lossy.first_ms() + 30.0;                // ... and ended just after the re-send
+  }
+  EXPECT_EQ(lossy.first_ms(), 120);  // twice the clean round's 60 ms, as after that round
+  ResendSchedule slow;  // 300 ms rounds from the start: each outlasts 100 ms at first
+  t = 0;
+  for (uint32_t k = 0; k < 10; ++k) {
+    slow.round_started(0, k, t);
+    if (slow.first_ms() < 300) slow.resent();
+    t += 300.0;
+  }
+  EXPECT_EQ(slow.first_ms(), 600);
+  // Counted in full, as before, the lossy rounds would have reached the maximum.
+  ResendSchedule full;
+  t = 0;
+  for (uint32_t k = 0; k < 60; ++k) {
+    full.round_started(0, k, t);
+    t += (k == 0 ? 60.0 : full.first_ms() + 30.0);
+  }
+  EXPECT_EQ(full.first_ms(), ResendSchedule::kMaxMs);
+}
