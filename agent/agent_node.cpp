@@ -749,7 +749,7 @@ struct AgentNode::Impl {
   };
   std::optional<ActiveRound> active;
 
-  void begin_round(const Perception& p) {
+  void begin_round(Perception p) {
     note_filter_gate();
     Export e;
     try {
@@ -777,7 +777,6 @@ struct AgentNode::Impl {
     // Wait for the neighbours' exports of this round, and for the weights asked for.
     const double wait_ms = p.min_policy_version > 0 ? 1000 * kDeterministicWaitS : cfg.agent.export_deadline_ms;
     ActiveRound a;
-    a.p = p;
     a.deadline = Clock::now() + std::chrono::microseconds(static_cast<int64_t>(wait_ms * 1000));
     pump();
     {
@@ -802,20 +801,21 @@ struct AgentNode::Impl {
     a.wait_start = Clock::now();
     // A long wait is told while it lasts (once), naming whom it waits for.
     a.notice_at = a.wait_start + std::chrono::milliseconds(static_cast<int64_t>(1000 * kStallNoticeS));
+    a.p = std::move(p);
     active = std::move(a);
+    pump();
     progress_round();
   }
 
   // Takes the round in progress as far as its inputs allow: to its decision once this round's
   // exports of its neighbours are in (or their deadline has passed) and the policy version it asks
-  // for is installed (or kDeterministicWaitS has passed).
+  // for is installed (or kDeterministicWaitS has passed). Every caller has just pump()ed.
   void progress_round() {
     if (!active) return;
     ActiveRound& a = *active;
     const Perception& p = a.p;
     uint32_t missing = 0;
     if (!a.policy_phase) {
-      pump();
       round_exports(p, missing);
       if (missing > 0 && Clock::now() < a.deadline && !new_run_announced()) {
         if (Clock::now() >= a.notice_at) {
@@ -930,7 +930,7 @@ struct AgentNode::Impl {
     Perception p = std::move(*pending);
     pending.reset();
     stop_resending();
-    begin_round(p);
+    begin_round(std::move(p));
   }
 
   // Synchronous rounds run on the DDS thread whose message lets them go on (agent.round_thread
