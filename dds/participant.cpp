@@ -2,6 +2,7 @@
 
 #include "dds/recipient_filter.hpp"
 #include "dds/security.hpp"
+#include "dds/thread_id.hpp"
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -211,6 +212,8 @@ size_t Participant::remove_data_sharing_files(const std::string& dir) const {
 Participant::Participant(const config::DdsConfig& cfg, const std::string& name, const std::string& identity,
                          bool shared_memory)
     : discovery_(std::make_unique<DiscoveryCount>()) {
+  // Also links thread_id.cpp's syscall() into every executable that makes a participant.
+  (void)thread_id_cached();
   domain_ = effective_domain(cfg);
   const std::string xml = profiles_path(cfg);
   auto* factory = fdds::DomainParticipantFactory::get_instance();

@@ -6,3 +6,5 @@ firl_unit_test(test_rematch SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_rematch.cpp L
 firl_unit_test(test_links SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_links.cpp LIBS firl_dds)
 # The recipient filter's reading of serialized exports and its factory (dds/recipient_filter.hpp; no DDS traffic).
 firl_unit_test(test_recipient_filter SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_recipient_filter.cpp LIBS firl_dds)
+# Fast DDS's thread-id asserts answered from a per-thread cache (dds/thread_id.hpp; no DDS traffic).
+firl_unit_test(test_thread_id SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_thread_id.cpp LIBS firl_dds)
