@@ -2,24 +2,33 @@
 // When a best-effort round message is sent again (idl/profiles/firl_profiles.xml).
 // - An agent re-sends its newest export until its next round begins (agent/agent_node.cpp): first
 //   after twice the median of its last kWindow round periods (at least 100 ms), then at doubling
-//   intervals up to 1.6 s. A sample lost on the way (a full socket buffer) costs a neighbour about
-//   two rounds, and a round that ends in time re-sends nothing. A period in which the agent
-//   re-sent (it outlasted the first interval) counts as at most the median so far: under heavy
-//   loss nearly every round waits for a re-send, and counted in full those periods doubled the
-//   interval round after round up to 1.6 s. A swarm that slows down gradually still moves the
-//   median; one slower from its start does from its first period. (Under 30 % loss the
-//   coordinator's repairs, timed by decisions that the agents' re-sends delay, still grow to
-//   their 1.6 s maximum: netns_lossy's patient run took ~3 min instead of ~20 s once exports went
-//   over the lossy transport too, session 22.) With a fixed first interval of
-//   100 ms, every round of a swarm slower than 10 rounds/s re-sent every export (N = 100 on 2
-//   cores: 0.5 re-sends per agent and round, 8 of 19 exports heard per round).
+//   intervals up to kMaxGrowth times the first (and 1.6 s). A sample lost on the way (a full
+//   socket buffer) costs a neighbour about two rounds, and a round that ends in time re-sends
+//   nothing. With a fixed first interval of 100 ms, every round of a swarm slower than 10
+//   rounds/s re-sent every export (N = 100 on 2 cores: 0.5 re-sends per agent and round, 8 of 19
+//   exports heard per round).
 // - The coordinator sends a round's perception again to each agent whose decision has not come
 //   (coordinator/swarm_link.cpp), and an agent that has decided that round answers with its
 //   decision again: first after twice the median, over the last kWindow rounds, of the time to
-//   the last decision that came before the round's first repair (at least 20 ms), then doubling.
-//   Not the round period: a round that waits for a repair is long, and a repair timed by it came
-//   ever later (9 agents, 30 % loss, perceptions best-effort then: 2.6 s rounds against 0.25 s
-//   reliable). Nor the median agent's decision: at N = 100 that re-sent 12 perceptions a round.
+//   the last decision that came before the round's first repair (at least 20 ms), then doubling
+//   as the agents' re-sends do. Not the round period: a round that waits for a repair is long,
+//   and a repair timed by it came ever later (9 agents, 30 % loss, perceptions best-effort then:
+//   2.6 s rounds against 0.25 s reliable). Nor the median agent's decision: at N = 100 that
+//   re-sent 12 perceptions a round.
+// - Neither pace may be inflated by the repairs. A period in which the agent re-sent, or a round
+//   the coordinator repaired, counts as at most half the first interval, which it so leaves where
+//   it is. Under heavy loss nearly every round waits for a re-send; the last decisions before the
+//   coordinator's first repair are the ones the agents' re-sends delayed, and the agents' periods
+//   are lengthened by the coordinator's repairs. Counted in full, each loop doubled its first
+//   interval round after round and the other's with it; counted as at most the median (session
+//   22) they froze where a slow first round had put them. At 30 % loss of perceptions, exports
+//   and decisions, both reached their 1.6 s maximum: netns_lossy's 40 patient rounds took 211 s.
+//   Now they keep their minimum and take 35 s (9 s of them round 0's matching under loss), and
+//   later waits grow at most kMaxGrowth-fold: at 30 % loss some export of a round is lost three
+//   times in a row more often than not, and with doubling to 1.6 s each such round took 1.4 s.
+//   What this costs: a swarm slower than 100 ms a round from its first round cannot tell its
+//   slowness from loss, and keeps re-sending each export once or twice a round. One that slows
+//   down gradually still moves the median: its periods without a re-send count in full.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -32,6 +41,7 @@ class ResendSchedule {
   static constexpr int kMinMs = 100;  // an agent's exports
   static constexpr int kMaxMs = 1600;
   static constexpr size_t kWindow = 16;
+  static constexpr int kMaxGrowth = 4;  // later intervals: at most this many times the first
 
   explicit ResendSchedule(int min_ms = kMinMs, int max_ms = kMaxMs) : min_ms_(min_ms), max_ms_(max_ms) {}
 
@@ -40,7 +50,7 @@ class ResendSchedule {
   void round_started(uint32_t episode, uint32_t round, double now_ms) {
     if (have_last_ && episode == last_episode_ && round == last_round_ + 1) {
       const double period = now_ms - last_ms_;
-      add(resent_ && !samples_.empty() ? std::min(period, median_ms()) : period);
+      add(period, resent_);
     }
     resent_ = false;
     have_last_ = true;
@@ -48,8 +58,11 @@ class ResendSchedule {
     last_round_ = round;
     last_ms_ = now_ms;
   }
-  // A duration to time the re-sends by (instead of round periods), in ms.
-  void add(double ms) {
+  // A duration to time the re-sends by (instead of round periods), in ms. One that waited for a
+  // re-send or repair (`repaired`) counts as at most half the first interval, which it then leaves
+  // where it is: it measures the repairs' pace as much as the swarm's.
+  void add(double ms, bool repaired = false) {
+    if (repaired) ms = std::min(ms, first_ms() / 2.0);
     if (samples_.size() == kWindow) samples_.erase(samples_.begin());
     samples_.push_back(ms);
   }
@@ -67,8 +80,9 @@ class ResendSchedule {
   }
   // The agent re-sent during the round under way.
   void resent() { resent_ = true; }
-  // The wait after a re-send that waited `previous_ms`.
-  int next_ms(int previous_ms) const { return std::min(2 * previous_ms, max_ms_); }
+  // The wait after a re-send that waited `previous_ms`: twice that, up to kMaxGrowth times the
+  // first interval and the maximum.
+  int next_ms(int previous_ms) const { return std::min({2 * previous_ms, kMaxGrowth * first_ms(), max_ms_}); }
 
  private:
   int min_ms_, max_ms_;

@@ -41,9 +41,11 @@ const int kAtFork = pthread_atfork(nullptr, nullptr, forget_tid_in_child);
 }  // namespace
 
 // Every syscall() call of this process comes here: its libraries' through the dynamic linker.
-// Like the C library's, it takes the six argument registers whatever the call's number (the
-// kernel reads only as many as it needs).
-extern "C" long syscall(long number, ...) noexcept {
+// Like the C library's, it passes on six argument words whatever the call's number: the kernel
+// uses only as many as the call has. Those beyond a caller's arguments are its registers and
+// stack, read but never used, so AddressSanitizer is told not to check the reads (it reports a
+// stack-buffer-underflow for a call of fewer than six arguments).
+extern "C" __attribute__((no_sanitize("address"))) long syscall(long number, ...) noexcept {
   if (number == SYS_gettid) {
     if (t_tid == 0) t_tid = libc_syscall()(SYS_gettid);
     return t_tid;

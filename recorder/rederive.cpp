@@ -116,7 +116,9 @@ RederiveReport rederive(const McapReader& recording, uint32_t agent_id, const co
   uint32_t episode = 0;
 
   for (const auto& [key, p] : perceptions) {
-    const auto [ep, round] = key;
+    // Plain variables, not a structured binding: a lambda below uses them (C++17 lets clang refuse
+    // to capture a binding).
+    const uint32_t ep = key.first, round = key.second;
     // A new episode: start it as the recorded control message said.
     if (!started || ep != episode) {
       auto s = starts.find(ep);

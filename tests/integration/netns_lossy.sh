@@ -70,9 +70,11 @@ YAML
     ip netns exec "$NS" "$BIN/firl-agent" --config "$WORK/patient_$drop.yaml" --id "$id" > "$WORK/patient_agent_${drop}_$id.log" 2>&1 &
     PIDS+=($!)
   done
+  started=$SECONDS
   ip netns exec "$NS" "$BIN/firl-coordinator" --config "$WORK/patient_$drop.yaml" --mode eval --out "$WORK/patient_$drop" \
     > "$WORK/patient_coordinator_$drop.log" 2>&1
   crc=$?
+  echo "patient deadlines at ${drop}% loss: 40 rounds in $(( SECONDS - started )) s (with discovery)"
   for p in "${PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done
   for p in "${PIDS[@]}"; do wait "$p" 2>/dev/null; done
   [[ $crc -eq 0 ]] || { echo "FAIL: the patient episode did not complete at ${drop}% loss"; tail -n 3 "$WORK/patient_coordinator_$drop.log"; rc=1; }

@@ -1,5 +1,6 @@
 // When an agent re-sends its export (twice the median round period, within [100 ms, 1600 ms]),
-// and the coordinator a perception (twice the median of the durations it is given, from 20 ms).
+// and the coordinator a perception (twice the median of the durations it is given, from 20 ms);
+// a period or duration that waited for a re-send or repair counts as at most the median so far.
 #include <gtest/gtest.h>
 
 #include "agent/resend_schedule.hpp"
@@ -51,10 +52,14 @@ TEST(ResendSchedule, TheWindowForgetsOldRounds) {
   EXPECT_EQ(r.first_ms(), 120);
 }
 
-TEST(ResendSchedule, LaterResendsDoubleUpToTheMaximum) {
-  ResendSchedule r;
+TEST(ResendSchedule, LaterResendsDoubleUpToFourTimesTheFirstAndTheMaximum) {
+  ResendSchedule r;  // first interval 100 ms
   EXPECT_EQ(r.next_ms(100), 200);
-  EXPECT_EQ(r.next_ms(1000), ResendSchedule::kMaxMs);
+  EXPECT_EQ(r.next_ms(200), 400);
+  EXPECT_EQ(r.next_ms(400), 400);
+  ResendSchedule slow;
+  for (uint32_t k = 0; k < 5; ++k) slow.round_started(0, k, 500.0 * k);  // first interval 1 000 ms
+  EXPECT_EQ(slow.next_ms(1000), ResendSchedule::kMaxMs);
 }
 
 TEST(ResendSchedule, GivenDurationsAndBoundsTimeTheCoordinatorsRepairs) {
@@ -64,7 +69,8 @@ TEST(ResendSchedule, GivenDurationsAndBoundsTimeTheCoordinatorsRepairs) {
   EXPECT_EQ(r.first_ms(), 20);                            // 2 x 3.5 ms, raised to the minimum
   for (int k = 0; k < 16; ++k) r.add(120.0);              // the window now holds only slow rounds
   EXPECT_EQ(r.first_ms(), 240);
-  EXPECT_EQ(r.next_ms(1000), 1600);
+  EXPECT_EQ(r.next_ms(240), 480);
+  EXPECT_EQ(r.next_ms(960), 960);  // four times the first
 }
 
 // Under heavy loss nearly every round waits for a re-send: those periods must not push the first
@@ -80,14 +86,40 @@ TEST(ResendSchedule, RoundsThatWaitedForAResendDoNotDoubleTheInterval) {
     t += lossy.first_ms() + 30.0;                // ... and ended just after the re-send
   }
   EXPECT_EQ(lossy.first_ms(), 120);  // twice the clean round's 60 ms, as after that round
-  ResendSchedule slow;  // 300 ms rounds from the start: each outlasts 100 ms at first
+  // Lossy from the first round on: the first period waited for a re-send too.
+  ResendSchedule lossy_start;
+  t = 0;
+  for (uint32_t k = 0; k < 60; ++k) {
+    lossy_start.round_started(0, k, t);
+    lossy_start.resent();
+    t += 3 * lossy_start.first_ms() + 30.0;  // three re-sends a round
+  }
+  EXPECT_EQ(lossy_start.first_ms(), ResendSchedule::kMinMs);
+  // The cost: 300 ms rounds from the start, each outlasting the 100 ms, cannot be told from loss.
+  ResendSchedule slow;
   t = 0;
   for (uint32_t k = 0; k < 10; ++k) {
     slow.round_started(0, k, t);
     if (slow.first_ms() < 300) slow.resent();
     t += 300.0;
   }
-  EXPECT_EQ(slow.first_ms(), 600);
+  EXPECT_EQ(slow.first_ms(), ResendSchedule::kMinMs);
+  // One that slows down gradually moves the median: its rounds end before the first re-send.
+  ResendSchedule slowing;
+  t = 0;
+  double period = 40.0;
+  int resent = 0;
+  for (uint32_t k = 0; k < 60; ++k) {
+    period *= 1.05;  // 5 % slower each round: 750 ms at the end
+    slowing.round_started(0, k, t);
+    if (slowing.first_ms() < period) {
+      slowing.resent();
+      ++resent;
+    }
+    t += period;
+  }
+  EXPECT_GT(slowing.first_ms(), period);  // its rounds still end before the first re-send
+  EXPECT_EQ(resent, 0);
   // Counted in full, as before, the lossy rounds would have reached the maximum.
   ResendSchedule full;
   t = 0;
@@ -96,4 +128,23 @@ TEST(ResendSchedule, RoundsThatWaitedForAResendDoNotDoubleTheInterval) {
     t += (k == 0 ? 60.0 : full.first_ms() + 30.0);
   }
   EXPECT_EQ(full.first_ms(), ResendSchedule::kMaxMs);
+}
+
+// The coordinator's repairs: under loss a round's last decisions before the first repair are the
+// ones delayed by the agents' export re-sends, and come just before it. Those rounds must not push
+// the first repair later round after round; rounds without a repair still move it.
+TEST(ResendSchedule, RoundsThatNeededARepairDoNotDelayTheCoordinatorsRepairs) {
+  ResendSchedule lossy(20, 1600), full(20, 1600);
+  lossy.add(30.0);  // one clean round: its last decision after 30 ms
+  full.add(30.0);
+  ASSERT_EQ(lossy.first_ms(), 60);
+  for (int k = 0; k < 60; ++k) {
+    lossy.add(lossy.first_ms() - 1.0, /*repaired=*/true);
+    full.add(full.first_ms() - 1.0);  // counted in full, as before
+  }
+  EXPECT_EQ(lossy.first_ms(), 60);
+  EXPECT_EQ(full.first_ms(), 1600);
+  // A swarm that is slower without loss still moves it: rounds that needed no repair count in full.
+  for (size_t k = 0; k < ResendSchedule::kWindow; ++k) lossy.add(45.0);
+  EXPECT_EQ(lossy.first_ms(), 90);
 }
