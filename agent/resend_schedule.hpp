@@ -15,20 +15,27 @@
 //   and a repair timed by it came ever later (9 agents, 30 % loss, perceptions best-effort then:
 //   2.6 s rounds against 0.25 s reliable). Nor the median agent's decision: at N = 100 that
 //   re-sent 12 perceptions a round.
-// - Neither pace may be inflated by the repairs. A period in which the agent re-sent, or a round
-//   the coordinator repaired, counts as at most half the first interval, which it so leaves where
-//   it is. Under heavy loss nearly every round waits for a re-send; the last decisions before the
-//   coordinator's first repair are the ones the agents' re-sends delayed, and the agents' periods
-//   are lengthened by the coordinator's repairs. Counted in full, each loop doubled its first
-//   interval round after round and the other's with it; counted as at most the median (session
-//   22) they froze where a slow first round had put them. At 30 % loss of perceptions, exports
-//   and decisions, both reached their 1.6 s maximum: netns_lossy's 40 patient rounds took 211 s.
-//   Now they keep their minimum and take 35 s (9 s of them round 0's matching under loss), and
-//   later waits grow at most kMaxGrowth-fold: at 30 % loss some export of a round is lost three
-//   times in a row more often than not, and with doubling to 1.6 s each such round took 1.4 s.
+// - Loss must not lengthen the agents' re-sends: a period in which the agent re-sent counts as
+//   at most half the first interval, which it so leaves where it is. Under heavy loss nearly
+//   every round waits for a re-send. Counted in full, those periods doubled the first interval
+//   round after round; counted as at most the median (session 22), they froze it where a slow
+//   first round had put it (round 0 under loss waits seconds for discovery's repairs): at 30 %
+//   loss of perceptions, exports and decisions, the agents' first re-sends came at the 1.6 s
+//   maximum, and netns_lossy's 40 patient rounds took 211 s. Now the first re-send stays at its
+//   minimum and they take 34 s (9 s of them round 0), and later waits grow at most kMaxGrowth-
+//   fold: at 30 % loss some export of a round is lost three times in a row more often than not,
+//   and with doubling to 1.6 s each such round took 1.4 s.
 //   What this costs: a swarm slower than 100 ms a round from its first round cannot tell its
 //   slowness from loss, and keeps re-sending each export once or twice a round. One that slows
 //   down gradually still moves the median: its periods without a re-send count in full.
+// - The coordinator's times count in full: a slower swarm's last decisions before the first
+//   repair come just before it, and push it later until it comes after them. Capped like the
+//   agents' (tried), the first repair stayed at 20 ms at N = 200 and every round sent ~70
+//   perceptions again. Under loss the decisions that the agents' re-sends delay come after their
+//   first re-send (100 ms at least), and so after the coordinator's first repair as long as that
+//   is shorter: with 9 agents the patient run is as fast either way. Where a swarm's own pace
+//   brings the coordinator's first repair near 100 ms (N = 200 on 2 cores), heavy loss may still
+//   push it later; not measured.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -59,8 +66,8 @@ class ResendSchedule {
     last_ms_ = now_ms;
   }
   // A duration to time the re-sends by (instead of round periods), in ms. One that waited for a
-  // re-send or repair (`repaired`) counts as at most half the first interval, which it then leaves
-  // where it is: it measures the repairs' pace as much as the swarm's.
+  // re-send (`repaired`) counts as at most half the first interval, which it then leaves where it
+  // is: it measures the re-sends' pace as much as the swarm's.
   void add(double ms, bool repaired = false) {
     if (repaired) ms = std::min(ms, first_ms() / 2.0);
     if (samples_.size() == kWindow) samples_.erase(samples_.begin());

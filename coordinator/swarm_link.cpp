@@ -184,8 +184,7 @@ std::vector<std::optional<Decision>> DdsSwarmLink::round(const std::vector<Perce
   {
     std::lock_guard<std::mutex> lk(inbox_mu_);
     awaiting_ = false;
-    if (last_heard_ > started)
-      repair_.add(std::chrono::duration<double, std::milli>(last_heard_ - started).count(), repairing_);
+    if (last_heard_ > started) repair_.add(std::chrono::duration<double, std::milli>(last_heard_ - started).count());
   }
   return out;
 }

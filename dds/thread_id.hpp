@@ -5,7 +5,7 @@
 // thread, comparing the mutex's owner with syscall(SYS_gettid). Fast DDS calls them once per
 // sequence number of a GAP (the writer-side filters' and the discovery server's), per heartbeat
 // and per sample handed on: at N = 200 the agents made ~185 000 of these system calls a second,
-// five times all their other system calls together, at 0.94 us each on this machine's VMs
+// eight times all their other system calls together, at 0.94 us each on this machine's VMs
 // (bench/README.md, session 23).
 //
 // thread_id.cpp defines syscall() in every executable that links firl_dds. Fast DDS's calls

@@ -1,6 +1,6 @@
 // When an agent re-sends its export (twice the median round period, within [100 ms, 1600 ms]),
 // and the coordinator a perception (twice the median of the durations it is given, from 20 ms);
-// a period or duration that waited for a re-send or repair counts as at most the median so far.
+// a period that waited for a re-send counts as at most half the first interval.
 #include <gtest/gtest.h>
 
 #include "agent/resend_schedule.hpp"
@@ -130,21 +130,3 @@ TEST(ResendSchedule, RoundsThatWaitedForAResendDoNotDoubleTheInterval) {
   EXPECT_EQ(full.first_ms(), ResendSchedule::kMaxMs);
 }
 
-// The coordinator's repairs: under loss a round's last decisions before the first repair are the
-// ones delayed by the agents' export re-sends, and come just before it. Those rounds must not push
-// the first repair later round after round; rounds without a repair still move it.
-TEST(ResendSchedule, RoundsThatNeededARepairDoNotDelayTheCoordinatorsRepairs) {
-  ResendSchedule lossy(20, 1600), full(20, 1600);
-  lossy.add(30.0);  // one clean round: its last decision after 30 ms
-  full.add(30.0);
-  ASSERT_EQ(lossy.first_ms(), 60);
-  for (int k = 0; k < 60; ++k) {
-    lossy.add(lossy.first_ms() - 1.0, /*repaired=*/true);
-    full.add(full.first_ms() - 1.0);  // counted in full, as before
-  }
-  EXPECT_EQ(lossy.first_ms(), 60);
-  EXPECT_EQ(full.first_ms(), 1600);
-  // A swarm that is slower without loss still moves it: rounds that needed no repair count in full.
-  for (size_t k = 0; k < ResendSchedule::kWindow; ++k) lossy.add(45.0);
-  EXPECT_EQ(lossy.first_ms(), 90);
-}
