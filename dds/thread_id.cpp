@@ -31,10 +31,15 @@ SyscallFn libc_syscall() {
   return fn;
 }
 
+// Resolved before main() too, so that a first call from a signal handler finds it (dlsym is not
+// async-signal-safe); a call before this constructor resolves it itself.
+__attribute__((constructor)) void resolve_libc_syscall() { (void)libc_syscall(); }
+
 // This thread's kernel id, 0 until the first SYS_gettid on the thread.
 thread_local long t_tid = 0;
 
-// The child of a fork() runs the forking thread under a new id.
+// The child of a fork() runs the forking thread under a new id. (vfork(), _Fork() and raw clone()
+// run no atfork handlers; nothing in firl makes a child that way and then calls syscall().)
 void forget_tid_in_child() { t_tid = 0; }
 const int kAtFork = pthread_atfork(nullptr, nullptr, forget_tid_in_child);
 

@@ -8,7 +8,8 @@
 // eight times all their other system calls together, at 0.94 us each on this machine's VMs
 // (bench/README.md, session 23).
 //
-// thread_id.cpp defines syscall() in every executable that links firl_dds. Fast DDS's calls
+// thread_id.cpp defines syscall() in every executable that makes a dds::Participant (every firl
+// process that uses DDS; Participant's constructor links it in). Fast DDS's calls
 // reach it (an executable's definitions come first in the dynamic linker's lookup): it answers
 // SYS_gettid from a thread-local cache filled by the first call on each thread, and hands every
 // other call to the C library's syscall() unchanged, errno included. A thread's id never changes,

@@ -24,8 +24,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <regex>
+#include <sstream>
 
 #include "harness.hpp"
 #include "policy_fixture.hpp"
@@ -311,11 +313,29 @@ bool unpaired(const std::string& logs) {
 }  // namespace
 
 // "PID: segment" of the first process found mapping a Fast DDS data-sharing segment, or "".
-std::string data_sharing_mapper() {
+// The parent of process `pid` (0 when it is gone).
+pid_t parent_of(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t close = stat.rfind(')');  // the command name may hold spaces and parentheses
+  if (close == std::string::npos) return 0;
+  std::istringstream rest(stat.substr(close + 1));
+  std::string state;
+  pid_t ppid = 0;
+  rest >> state >> ppid;
+  return ppid;
+}
+
+// A process under `root` (itself included) that maps a Fast DDS data-sharing segment, as
+// "PID: segment"; "" if none does. Only `root`'s tree: other DDS work on the machine may share.
+std::string data_sharing_mapper(pid_t root) {
   std::error_code ec;
   for (const auto& e : std::filesystem::directory_iterator("/proc", ec)) {
     const std::string pid = e.path().filename().string();
     if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    pid_t p = static_cast<pid_t>(std::stol(pid));
+    while (p > 1 && p != root) p = parent_of(p);
+    if (p != root) continue;
     std::ifstream maps(e.path() / "maps");
     for (std::string line; std::getline(maps, line);)
       if (const size_t at = line.find("/fast_datasharing_"); at != std::string::npos) return pid + ": " + line.substr(at);
@@ -328,7 +348,7 @@ TEST(Security, LaunchTrainsASecureSwarm) {
   make_pki(dir, kSwarmAgents);
   // One `firl launch` into DIR/OUT; a timeout still stops the swarm (firl stops its children).
   // With DDS-Security no endpoint shares data through /dev/shm (no crypto plugin covers it):
-  // no process maps a data-sharing segment while the swarm runs (tests run one at a time).
+  // no process of the swarm maps a data-sharing segment while it runs.
   std::string shared;
   auto launch_swarm = [&](const std::string& out) {
     const std::string cfg = write_file(
@@ -350,7 +370,7 @@ TEST(Security, LaunchTrainsASecureSwarm) {
     bool ended = false, stuck = false;
     while (!(ended = firl.wait(500ms)) && std::chrono::steady_clock::now() < limit) {
       if ((stuck = unpaired(dir + "/" + out + "/logs/"))) break;
-      if (shared.empty()) shared = data_sharing_mapper();
+      if (shared.empty()) shared = data_sharing_mapper(firl.pid());
     }
     if (!ended) firl.stop(60s);
     if (!stuck) {

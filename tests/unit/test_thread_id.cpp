@@ -23,7 +23,7 @@ TEST(ThreadIdCache, EachThreadGetsItsOwnId) {
   EXPECT_EQ(cached_tid(), kernel_tid());
   EXPECT_EQ(cached_tid(), kernel_tid());  // from the cache now
   std::vector<long> ids(6, 0);
-  std::vector<bool> same(ids.size(), false);
+  std::vector<int> same(ids.size(), 0);  // not vector<bool>: its bits share words across threads
   std::vector<std::thread> threads;
   for (size_t i = 0; i < ids.size(); ++i)
     threads.emplace_back([&, i] {
