@@ -55,10 +55,7 @@ class ResendSchedule {
   // A round began at `now_ms` (any monotonic clock, in ms). Only the period between consecutive
   // rounds of one episode counts: an episode start, or a round skipped, starts over.
   void round_started(uint32_t episode, uint32_t round, double now_ms) {
-    if (have_last_ && episode == last_episode_ && round == last_round_ + 1) {
-      const double period = now_ms - last_ms_;
-      add(period, resent_);
-    }
+    if (have_last_ && episode == last_episode_ && round == last_round_ + 1) add(now_ms - last_ms_, resent_);
     resent_ = false;
     have_last_ = true;
     last_episode_ = episode;

@@ -23,26 +23,6 @@ using namespace firl::testing;
 
 namespace {
 
-// Child pids of `parent` (from /proc), to find the processes firl launch started.
-std::set<pid_t> children_of(pid_t parent) {
-  std::set<pid_t> out;
-  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
-    const std::string name = e.path().filename().string();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream st(e.path() / "stat");
-    std::string line;
-    if (!std::getline(st, line)) continue;
-    const auto close = line.rfind(')');
-    if (close == std::string::npos) continue;
-    std::istringstream rest(line.substr(close + 2));
-    char state;
-    pid_t ppid;
-    rest >> state >> ppid;
-    if (ppid == parent && state != 'Z') out.insert(static_cast<pid_t>(std::stol(name)));
-  }
-  return out;
-}
-
 // The local addresses ("127.0.0.1:12136") of the UDP sockets process `pid` holds, from
 // /proc/PID/fd and /proc/net/udp{,6}.
 std::vector<std::string> udp_addresses(pid_t pid) {

@@ -24,10 +24,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <map>
 #include <regex>
-#include <sstream>
 
 #include "harness.hpp"
 #include "policy_fixture.hpp"
@@ -312,33 +310,17 @@ bool unpaired(const std::string& logs) {
 
 }  // namespace
 
-// "PID: segment" of the first process found mapping a Fast DDS data-sharing segment, or "".
-// The parent of process `pid` (0 when it is gone).
-pid_t parent_of(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const size_t close = stat.rfind(')');  // the command name may hold spaces and parentheses
-  if (close == std::string::npos) return 0;
-  std::istringstream rest(stat.substr(close + 1));
-  std::string state;
-  pid_t ppid = 0;
-  rest >> state >> ppid;
-  return ppid;
-}
-
 // A process under `root` (itself included) that maps a Fast DDS data-sharing segment, as
 // "PID: segment"; "" if none does. Only `root`'s tree: other DDS work on the machine may share.
 std::string data_sharing_mapper(pid_t root) {
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator("/proc", ec)) {
-    const std::string pid = e.path().filename().string();
-    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    pid_t p = static_cast<pid_t>(std::stol(pid));
-    while (p > 1 && p != root) p = parent_of(p);
-    if (p != root) continue;
-    std::ifstream maps(e.path() / "maps");
+  std::vector<pid_t> tree = {root};
+  for (size_t i = 0; i < tree.size(); ++i)
+    for (pid_t child : children_of(tree[i])) tree.push_back(child);
+  for (pid_t pid : tree) {
+    std::ifstream maps("/proc/" + std::to_string(pid) + "/maps");
     for (std::string line; std::getline(maps, line);)
-      if (const size_t at = line.find("/fast_datasharing_"); at != std::string::npos) return pid + ": " + line.substr(at);
+      if (const size_t at = line.find("/fast_datasharing_"); at != std::string::npos)
+        return std::to_string(pid) + ": " + line.substr(at);
   }
   return "";
 }
