@@ -73,7 +73,9 @@ struct AgentNode::Impl {
   std::string tag;  // for log lines
 
   std::unique_ptr<dds::Participant> participant;
-  dds::Signal signal;
+  // The main thread's wake-up. Its deadline (the round's timers and the export re-send) moves
+  // every round, often from a DDS thread: a timerfd moves without waking it (dds::Signal).
+  dds::Signal signal{dds::Signal::kMovableDeadline};
   std::unique_ptr<dds::Reader<Control>> control_in;
   std::unique_ptr<dds::Reader<WeightsMsg>> weights_in;
   std::unique_ptr<dds::Reader<Export>> exports_in;  // dds.scope_by partition: one reader, moved between partitions
@@ -235,11 +237,13 @@ struct AgentNode::Impl {
   std::vector<std::string> was_linked;  // linked_to() at the last heartbeat
   Clock::time_point t0 = Clock::now();
 
-  explicit Impl(NodeOptions o) : opt(std::move(o)), cfg(opt.config) {}
+  // Every match wakes the main thread (a writer's too: linked_to() may change).
+  explicit Impl(NodeOptions o) : opt(std::move(o)), cfg(opt.config) { dds::MatchWatchers::process().add(&signal); }
   // DDS endpoints go first: their listener threads use the inbox and the core declared below them.
   ~Impl() {
     std::lock_guard<std::mutex> lk(state_mu);  // no round on a DDS thread uses them meanwhile
     drop_dds();
+    dds::MatchWatchers::process().remove(&signal);
   }
   void drop_dds() {
     perception_in.reset();
@@ -949,7 +953,11 @@ struct AgentNode::Impl {
   bool rounds_on_dds = false;                               // set in setup()
   bool rounds_closed = false;                               // run() has ended
   bool main_needed = false;  // endpoint_work(), a rejoin or a round that changes the scope waits
-  Clock::time_point main_wakes_at = Clock::time_point::min();  // when the main thread's wait ends
+  Clock::time_point main_wakes_at = Clock::time_point::min();  // when the main thread's wait ends (armed)
+  Clock::time_point main_cap_at = Clock::time_point::max();    // the latest it may end
+  // The main thread's longest sleep: its own timers (heartbeat, endpoint checks, notices) are 1 s
+  // or longer; messages, matches and a round's timers wake it sooner.
+  static constexpr std::chrono::milliseconds kMainWaitCap{1000};
   bool advancing_on_dds = false;                               // in try_advance()
   uint64_t decided_on_dds = 0, main_wakes = 0;                 // for the exit line
 
@@ -974,7 +982,13 @@ struct AgentNode::Impl {
     if (!active) apply_episode_start();
     if (rejoin_why.empty()) start_round_if_due();
     t_holds_state = advancing_on_dds = false;
-    const bool wake = main_needed || next_timer() < main_wakes_at || shutdown || !rejoin_why.empty();
+    // The round's timers moved: so does the main thread's deadline, which does not wake it.
+    const Clock::time_point wake_at = std::min(main_cap_at, next_timer());
+    bool wake = main_needed || shutdown || !rejoin_why.empty();
+    if (!opt.asynchronous && wake_at != main_wakes_at) {
+      main_wakes_at = wake_at;
+      wake = !signal.arm(wake_at) || wake;  // it cannot fail; if it did, the main thread looks now
+    }
     lk.unlock();
     if (wake) signal.notify();
   }
@@ -999,11 +1013,16 @@ struct AgentNode::Impl {
       if (opt.asynchronous) {
         main_wakes_at = next_tick;
       } else {
-        main_wakes_at = std::min(Clock::now() + std::chrono::milliseconds(200), next_timer());
+        // At most the cap, and no later than the next heartbeat (1 s after the last).
+        const Clock::time_point now = Clock::now();
+        main_cap_at = std::max(now + std::chrono::milliseconds(1),
+                               std::min(now + kMainWaitCap, last_heartbeat + std::chrono::seconds(1)));
+        main_wakes_at = std::min(main_cap_at, next_timer());
       }
+      if (!signal.arm(main_wakes_at)) throw std::runtime_error("cannot set the main thread's wake-up timer");
       t_holds_state = false;
       state.unlock();
-      signal.wait_until(main_wakes_at);
+      signal.wait();
       state.lock();
       t_holds_state = true;
       ++main_wakes;

@@ -13,3 +13,9 @@ endif()
 add_executable(bench_weights bench_weights.cpp)
 target_link_libraries(bench_weights PRIVATE firl_dds firl_config firl_policy firl_process)
 add_dependencies(bench_weights firl-agent)
+# bench_world: one world round (step, coverage) at 25, 100 and 200 agents.
+add_executable(bench_world bench_world.cpp)
+target_link_libraries(bench_world PRIVATE firl_world benchmark::benchmark)
+# bench_floor: the machine's floor under firl's round (N processes exchanging its datagrams over
+# UDP on 127.0.0.1, no DDS): what the cores charge per agent and datagram as N grows.
+add_executable(bench_floor bench_floor.cpp)

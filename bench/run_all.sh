@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # Every benchmark of firl in one command, one section each (see bench/README.md):
 #   1. swarm: multi-process and in-process round rate, discovery, exports per agent, RSS (swarm_bench.sh)
-#   2. agent decision latency, Eigen vs libtorch (bench_policy, Google Benchmark medians of 5)
-#   3. learner DQN updates/s beside the Python peers (run_learner_bench.sh)
-#   4. weight-push latency to all agents of a 25-agent swarm (bench_weights)
-#   5. with FIRL_BENCH_FULL=1: wall time of the paper's full training budget (100 episodes x 200
+#   2. the machine's floor under that round: N processes exchanging its datagrams over UDP on
+#      127.0.0.1, no DDS (bench_floor; per agent and per datagram, as N grows)
+#   3. agent decision latency, Eigen vs libtorch (bench_policy, Google Benchmark medians of 5)
+#   4. learner DQN updates/s beside the Python peers (run_learner_bench.sh)
+#   5. weight-push latency to all agents of a 25-agent swarm (bench_weights)
+#   6. with FIRL_BENCH_FULL=1: wall time of the paper's full training budget (100 episodes x 200
 #      rounds, 25 agents), in-process and multi-process (firl train; about 5 and 15+ minutes)
 # Usage: bench/run_all.sh [BUILD_DIR] [N ...]    (N for the swarm section; default 25 50 100 200)
 # Build first with the benchmarks on (the default): scripts/build.sh
@@ -12,26 +14,30 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD="${1:-build}"; shift || true
 BIN="$BUILD/bin"
-for b in firl firl-agent firl-coordinator bench_weights; do
+for b in firl firl-agent firl-coordinator bench_weights bench_floor; do
   [[ -x "$BIN/$b" ]] || { echo "missing $BIN/$b: build first (scripts/build.sh)" >&2; exit 1; }
 done
 echo "== 1. swarm round rate =="
 bench/swarm_bench.sh "$BUILD" "$@"
 echo
-echo "== 2. agent decision latency (8 neighbours, hidden 256) =="
+echo "== 2. the machine's floor under the round (UDP on 127.0.0.1, no DDS) =="
+floor_ns=$(IFS=,; echo "${*:-25,50,100,200}")
+"$BIN/bench_floor" --agents "$floor_ns"
+echo
+echo "== 3. agent decision latency (8 neighbours, hidden 256) =="
 if [[ -x "$BIN/bench_policy" ]]; then
   "$BIN/bench_policy" --benchmark_format=console 2>/dev/null | grep -E "median|Benchmark" || true
 else
   echo "(bench_policy not built: needs libtorch)"
 fi
 echo
-echo "== 3. learner updates/s (batch 32 graphs of 25 nodes, hidden 256) =="
+echo "== 4. learner updates/s (batch 32 graphs of 25 nodes, hidden 256) =="
 if [[ -x "$BIN/bench_learner" ]]; then bench/run_learner_bench.sh "$BUILD" 2>/dev/null; else echo "(bench_learner not built)"; fi
 echo
-echo "== 4. weight push latency =="
+echo "== 5. weight push latency =="
 FIRL_DOMAIN=$(( 220 + $$ % 10 )) "$BIN/bench_weights" --agents 25 --pushes 20
 echo
-echo "== 5. full training budget (100 episodes x 200 rounds) =="
+echo "== 6. full training budget (100 episodes x 200 rounds) =="
 if [[ "${FIRL_BENCH_FULL:-0}" == 1 ]]; then
   out=$(mktemp -d /tmp/firl-bench-full.XXXXXX)
   for agents in inproc processes; do

@@ -65,6 +65,32 @@ inline std::atomic<uint64_t>& match_generation() {
   return g;
 }
 
+// Signals woken by every match and unmatch of this process's endpoints, writers' included (a
+// reader's own signal hears only of its own). The owner removes its signal before it goes.
+class MatchWatchers {
+ public:
+  static MatchWatchers& process() {
+    static MatchWatchers w;
+    return w;
+  }
+  void add(Signal* s) {
+    std::lock_guard<std::mutex> lk(mu_);
+    signals_.insert(s);
+  }
+  void remove(Signal* s) {
+    std::lock_guard<std::mutex> lk(mu_);
+    signals_.erase(s);
+  }
+  void notify() {
+    std::lock_guard<std::mutex> lk(mu_);
+    for (Signal* s : signals_) s->notify();
+  }
+
+ private:
+  std::mutex mu_;
+  std::set<Signal*> signals_;
+};
+
 // The remote participants (GUID prefixes, guid_prefix_text) of an endpoint's current matches,
 // from its matched-status callbacks: who it is matched with, not just how many (a killed peer
 // stays matched until its lease ends, and its replacement is another participant).
@@ -83,6 +109,7 @@ class MatchedParticipants {
       else endpoints_.erase(guid);
     }
     ++match_generation();
+    MatchWatchers::process().notify();
   }
   std::vector<std::string> get() const {
     std::set<std::string> prefixes;

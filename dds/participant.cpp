@@ -19,9 +19,15 @@
 #include <arpa/inet.h>
 #include <ifaddrs.h>
 #include <netinet/in.h>
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <sys/timerfd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <unistd.h>
@@ -71,7 +77,34 @@ std::string profiles_path(const config::DdsConfig& cfg) {
                  " (set FIRL_PROFILES or dds.profiles_file)");
 }
 
+Signal::Signal(Mode mode) : mode_(mode) {
+  if (mode_ != kMovableDeadline) return;
+  event_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+  timer_fd_ = ::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK);
+  if (event_fd_ < 0 || timer_fd_ < 0) {
+    const int err = errno;
+    if (event_fd_ >= 0) ::close(event_fd_);
+    if (timer_fd_ >= 0) ::close(timer_fd_);
+    throw DdsError(std::string("cannot make a wake-up's eventfd and timerfd: ") + std::strerror(err));
+  }
+}
+
+Signal::~Signal() {
+  if (event_fd_ >= 0) ::close(event_fd_);
+  if (timer_fd_ >= 0) ::close(timer_fd_);
+}
+
 void Signal::notify() {
+  if (mode_ == kMovableDeadline) {
+    // Either the waiter sees the new count before it sleeps, or this sees it sleeping (both
+    // sequentially consistent): no notification is lost.
+    fd_seq_.fetch_add(1);
+    if (sleeping_.load()) {
+      const uint64_t one = 1;
+      [[maybe_unused]] const ssize_t n = ::write(event_fd_, &one, sizeof one);  // EAGAIN: already pending
+    }
+    return;
+  }
   {
     std::lock_guard<std::mutex> lk(mu_);
     ++seq_;
@@ -79,7 +112,45 @@ void Signal::notify() {
   cv_.notify_all();
 }
 
+bool Signal::arm(std::chrono::steady_clock::time_point deadline) {
+  if (mode_ != kMovableDeadline) throw std::logic_error("Signal::arm needs a kMovableDeadline signal");
+  itimerspec spec{};  // all zero: disarmed
+  if (deadline != std::chrono::steady_clock::time_point::max()) {
+    // steady_clock is CLOCK_MONOTONIC; a time at or before 0 would disarm, so it becomes 1 ns.
+    const int64_t ns = std::max<int64_t>(
+        1, std::chrono::duration_cast<std::chrono::nanoseconds>(deadline.time_since_epoch()).count());
+    spec.it_value.tv_sec = static_cast<time_t>(ns / 1000000000);
+    spec.it_value.tv_nsec = static_cast<long>(ns % 1000000000);
+  }
+  return ::timerfd_settime(timer_fd_, TFD_TIMER_ABSTIME, &spec, nullptr) == 0;
+}
+
+bool Signal::wait() {
+  if (mode_ != kMovableDeadline) throw std::logic_error("Signal::wait needs a kMovableDeadline signal");
+  sleeping_.store(true);
+  uint64_t count;
+  bool expired = false;
+  // Until a notification counts, or the timer fires. An eventfd count left by a notify() that
+  // was already seen (it saw the waiter sleeping just as it woke) only makes the loop go round.
+  while (fd_seq_.load() == seen_ && !stopped_.load() && !expired) {
+    pollfd fds[2] = {{event_fd_, POLLIN, 0}, {timer_fd_, POLLIN, 0}};
+    if (::poll(fds, 2, -1) < 0 && errno != EINTR) break;
+    while (::read(event_fd_, &count, sizeof count) > 0) {
+    }
+    expired = ::read(timer_fd_, &count, sizeof count) > 0;
+  }
+  sleeping_.store(false);
+  const uint64_t now = fd_seq_.load();
+  const bool notified = now != seen_ || stopped_.load();
+  seen_ = now;
+  return notified;
+}
+
 bool Signal::wait_until(std::chrono::steady_clock::time_point deadline) {
+  if (mode_ == kMovableDeadline) {
+    if (!arm(deadline)) throw DdsError(std::string("timerfd_settime: ") + std::strerror(errno));
+    return wait();
+  }
   std::unique_lock<std::mutex> lk(mu_);
   bool ok = cv_.wait_until(lk, deadline, [&] { return seq_ != seen_ || stopped_.load(); });
   seen_ = seq_;
@@ -88,6 +159,11 @@ bool Signal::wait_until(std::chrono::steady_clock::time_point deadline) {
 
 void Signal::stop() {
   stopped_.store(true);
+  if (mode_ == kMovableDeadline) {
+    const uint64_t one = 1;
+    [[maybe_unused]] const ssize_t n = ::write(event_fd_, &one, sizeof one);
+    return;
+  }
   std::lock_guard<std::mutex> lk(mu_);
   cv_.notify_all();
 }

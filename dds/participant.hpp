@@ -39,25 +39,47 @@ std::string profiles_path(const config::DdsConfig& cfg);
 
 // A wake-up shared by several readers: the main loop waits on it, readers notify it on data,
 // stop() wakes everyone for shutdown.
+// Signal(Signal::kMovableDeadline) also has a deadline that any thread can move while the waiter
+// sleeps (arm(), then wait()): an eventfd and a timerfd the waiter polls. Moving the deadline is one
+// system call and wakes no one, where a condition variable's waiter would have to be woken to wait
+// again. notify() then makes a system call only while the waiter sleeps.
 class Signal {
  public:
+  enum Mode { kCondition, kMovableDeadline };
+  explicit Signal(Mode mode = kCondition);
+  ~Signal();
+  Signal(const Signal&) = delete;
+  Signal& operator=(const Signal&) = delete;
+
   void notify();
   // Waits until notified since the last wait, stopped, or the deadline passes. Returns false on
-  // timeout.
+  // timeout. (kMovableDeadline: arms the deadline first.)
   bool wait_until(std::chrono::steady_clock::time_point deadline);
   bool wait_for(std::chrono::duration<double> d) {
     return wait_until(std::chrono::steady_clock::now() +
                       std::chrono::duration_cast<std::chrono::steady_clock::duration>(d));
   }
+  // kMovableDeadline only: sets the deadline of the wait in progress or the next one (max: none).
+  // Returns false if the timer could not be set (it cannot, short of a broken fd).
+  bool arm(std::chrono::steady_clock::time_point deadline);
+  // kMovableDeadline only: waits until notified since the last wait, stopped, or the armed
+  // deadline passes (arm before each wait: a deadline that passed and was waited out is gone).
+  // Returns false on timeout.
+  bool wait();
   void stop();
   bool stopped() const { return stopped_.load(); }
 
  private:
+  const Mode mode_;
   std::mutex mu_;
   std::condition_variable cv_;
-  uint64_t seq_ = 0;
+  uint64_t seq_ = 0;  // kCondition: under mu_
   uint64_t seen_ = 0;
   std::atomic<bool> stopped_{false};
+  // kMovableDeadline: notify() counts in fd_seq_ and writes event_fd_ only while sleeping_.
+  std::atomic<uint64_t> fd_seq_{0};
+  std::atomic<bool> sleeping_{false};
+  int event_fd_ = -1, timer_fd_ = -1;
 };
 
 // A GUID prefix (12 bytes: one participant) as Fast DDS prints it, "01.0f.78.fd.03.72.94.e2.00.00.00.00".

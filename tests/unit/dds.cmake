@@ -8,3 +8,5 @@ firl_unit_test(test_links SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_links.cpp LIBS 
 firl_unit_test(test_recipient_filter SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_recipient_filter.cpp LIBS firl_dds)
 # Fast DDS's thread-id asserts answered from a per-thread cache (dds/thread_id.hpp; no DDS traffic).
 firl_unit_test(test_thread_id SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_thread_id.cpp LIBS firl_dds)
+# dds::Signal's two wake-ups, the one with a deadline other threads move (no DDS traffic).
+firl_unit_test(test_signal SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_signal.cpp LIBS firl_dds)

@@ -1,0 +1,329 @@
+// The machine's floor under firl's synchronous round: N agent processes and one coordinator
+// process exchange one round's messages as plain UDP datagrams on 127.0.0.1, with no DDS and no
+// work. Each round the coordinator sends every agent a perception; an agent that has its
+// perception sends its export to K other agents, and once it has the K exports of the round sends
+// the coordinator a decision; the coordinator starts the next round when it has all N decisions.
+// That is firl's pattern (2 + 2K datagrams per agent and round, one process per agent, blocking
+// reads), so what this costs per agent and per datagram as N grows is what the machine charges
+// for N processes on its cores, whatever the middleware.
+//
+// Prints one row per N (medians over --repeats runs, interleaved across N), with each figure's
+// ratio to the first N's.
+// Usage: bench_floor [--agents 25,50,100,200] [--neighbours K] [--seconds S] [--repeats R]
+//                    [--bytes PERCEPTION,EXPORT,DECISION]
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+enum Kind : uint32_t { kPerception = 1, kExport = 2, kDecision = 3 };
+// Perception flags: the agent starts or ends its timed window, or stops.
+enum Flag : uint32_t { kNone = 0, kMarkStart = 1, kStop = 2 };
+
+struct Header {
+  uint32_t kind;
+  uint32_t round;
+  uint32_t flag;
+  uint32_t from;
+};
+
+struct Options {
+  std::vector<int> agents{25, 50, 100, 200};
+  int neighbours = 7;
+  double seconds = 4.0;
+  int repeats = 3;
+  // firl's messages on the wire, roughly (idl/firl.idl with a neighbourhood of 7, and RTPS's headers).
+  std::size_t perception_bytes = 360, export_bytes = 200, decision_bytes = 160;
+};
+
+[[noreturn]] void fail(const std::string& what) { throw std::runtime_error(what); }
+
+double cpu_seconds(const rusage& ru) {
+  return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
+}
+
+double self_cpu() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return cpu_seconds(ru);
+}
+
+struct Endpoint {
+  int fd = -1;
+  sockaddr_in addr{};
+};
+
+Endpoint bound_socket() {
+  Endpoint e;
+  e.fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (e.fd < 0) fail(std::string("socket: ") + std::strerror(errno));
+  const int buf = 4 << 20;  // as much as net.core.rmem_max allows: N decisions arrive at once
+  ::setsockopt(e.fd, SOL_SOCKET, SO_RCVBUF, &buf, sizeof buf);
+  e.addr.sin_family = AF_INET;
+  e.addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  e.addr.sin_port = 0;
+  if (::bind(e.fd, reinterpret_cast<const sockaddr*>(&e.addr), sizeof e.addr) != 0)
+    fail(std::string("bind 127.0.0.1: ") + std::strerror(errno));
+  socklen_t len = sizeof e.addr;
+  ::getsockname(e.fd, reinterpret_cast<sockaddr*>(&e.addr), &len);
+  return e;
+}
+
+void send_to(int fd, const sockaddr_in& to, std::vector<char>& buf, const Header& h) {
+  std::memcpy(buf.data(), &h, sizeof h);
+  while (::sendto(fd, buf.data(), buf.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to) < 0) {
+    if (errno != EINTR && errno != ENOBUFS && errno != EAGAIN) fail(std::string("sendto: ") + std::strerror(errno));
+  }
+}
+
+// One agent process: `successors` get its exports. Its CPU over the timed window goes to *cpu_out.
+[[noreturn]] void agent_main(uint32_t id, const Endpoint& self, const sockaddr_in& coordinator,
+                             const std::vector<sockaddr_in>& successors, const Options& opt, double* cpu_out) {
+  std::vector<char> in(64 * 1024), exp(opt.export_bytes), dec(opt.decision_bytes);
+  uint32_t round = 0, pending[2] = {0, 0};
+  bool perceived = false;
+  double cpu_start = 0;
+  const auto k = static_cast<uint32_t>(successors.size());
+  for (;;) {
+    const ssize_t n = ::recv(self.fd, in.data(), in.size(), 0);
+    if (n < static_cast<ssize_t>(sizeof(Header))) {
+      if (n < 0 && errno == EINTR) continue;
+      std::_Exit(3);
+    }
+    Header h;
+    std::memcpy(&h, in.data(), sizeof h);
+    if (h.kind == kPerception) {
+      if (h.flag == kStop) {
+        *cpu_out = self_cpu() - cpu_start;
+        std::_Exit(0);
+      }
+      if (h.flag == kMarkStart) cpu_start = self_cpu();
+      round = h.round;
+      perceived = true;
+      for (const sockaddr_in& to : successors) send_to(self.fd, to, exp, Header{kExport, round, kNone, id});
+    } else if (h.kind == kExport) {
+      ++pending[h.round & 1];
+    }
+    if (perceived && pending[round & 1] >= k) {
+      pending[round & 1] -= k;
+      perceived = false;
+      send_to(self.fd, coordinator, dec, Header{kDecision, round, kNone, id});
+    }
+  }
+}
+
+struct Result {
+  double rounds_per_s = 0, cpu_s_per_round = 0;  // the whole swarm's CPU (coordinator included)
+  double util = 0;                               // CPU over wall time (cores busy)
+};
+
+Result run_once(int agents, const Options& opt) {
+  const int k = std::min(opt.neighbours, agents - 1);
+  Endpoint coord = bound_socket();
+  std::vector<Endpoint> ends;
+  for (int i = 0; i < agents; ++i) ends.push_back(bound_socket());
+  auto* cpu = static_cast<double*>(
+      ::mmap(nullptr, sizeof(double) * agents, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0));
+  if (cpu == MAP_FAILED) fail("mmap");
+  std::vector<pid_t> pids;
+  auto kill_all = [&] {
+    for (pid_t p : pids) ::kill(p, SIGKILL);
+    for (pid_t p : pids) ::waitpid(p, nullptr, 0);
+    pids.clear();
+  };
+  for (int i = 0; i < agents; ++i) {
+    std::vector<sockaddr_in> successors;
+    for (int j = 1; j <= k; ++j) successors.push_back(ends[(i + j) % agents].addr);
+    const pid_t pid = ::fork();
+    if (pid < 0) {
+      kill_all();
+      fail(std::string("fork: ") + std::strerror(errno));
+    }
+    if (pid == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+      agent_main(static_cast<uint32_t>(i), ends[i], coord.addr, successors, opt, &cpu[i]);
+    }
+    pids.push_back(pid);
+  }
+  std::vector<char> per(opt.perception_bytes), in(64 * 1024);
+  Result r;
+  try {
+    uint32_t round = 0;
+    auto one_round = [&](uint32_t flag) {
+      for (int i = 0; i < agents; ++i) send_to(coord.fd, ends[i].addr, per, Header{kPerception, round, flag, 0});
+      for (int got = 0; got < agents;) {
+        pollfd p{coord.fd, POLLIN, 0};
+        if (::poll(&p, 1, 5000) == 0)
+          fail("round " + std::to_string(round) + ": " + std::to_string(agents - got) +
+               " decisions missing after 5 s (a datagram lost? check net.core.rmem_max)");
+        const ssize_t n = ::recv(coord.fd, in.data(), in.size(), 0);
+        Header h;
+        if (n >= static_cast<ssize_t>(sizeof h)) {
+          std::memcpy(&h, in.data(), sizeof h);
+          if (h.kind == kDecision && h.round == round) ++got;
+        }
+      }
+      ++round;
+    };
+    for (int w = 0; w < 50; ++w) one_round(kNone);  // the caches and run queues settle
+    const double cpu0 = self_cpu();
+    const auto t0 = Clock::now();
+    one_round(kMarkStart);
+    uint32_t timed = 1;
+    while (std::chrono::duration<double>(Clock::now() - t0).count() < opt.seconds) {
+      one_round(kNone);
+      ++timed;
+    }
+    const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+    double total_cpu = self_cpu() - cpu0;
+    for (int i = 0; i < agents; ++i) send_to(coord.fd, ends[i].addr, per, Header{kPerception, round, kStop, 0});
+    for (pid_t p : pids) {
+      int status = 0;
+      ::waitpid(p, &status, 0);
+      if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) fail("an agent process failed");
+    }
+    pids.clear();
+    for (int i = 0; i < agents; ++i) total_cpu += cpu[i];
+    r.rounds_per_s = timed / wall;
+    r.cpu_s_per_round = total_cpu / timed;
+    r.util = total_cpu / wall;
+  } catch (...) {
+    kill_all();
+    throw;
+  }
+  ::munmap(cpu, sizeof(double) * agents);
+  for (Endpoint& e : ends) ::close(e.fd);
+  ::close(coord.fd);
+  return r;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string part; std::getline(in, part, ',');) out.push_back(part);
+  return out;
+}
+
+long parse_int(const std::string& flag, const std::string& v, long lo, long hi) {
+  char* end = nullptr;
+  errno = 0;
+  const long x = std::strtol(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || errno != 0 || x < lo || x > hi)
+    fail(flag + ": '" + v + "' is not a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return x;
+}
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::printf(
+          "usage: bench_floor [--agents 25,50,100,200] [--neighbours K] [--seconds S] [--repeats R]\n"
+          "                   [--bytes PERCEPTION,EXPORT,DECISION]\n");
+      std::exit(0);
+    }
+    if (i + 1 >= argc) fail("missing value after " + a);
+    const std::string v = argv[++i];
+    if (a == "--agents") {
+      o.agents.clear();
+      for (const std::string& n : split(v)) o.agents.push_back(static_cast<int>(parse_int(a, n, 2, 2000)));
+      if (o.agents.empty()) fail("--agents: no agent count given");
+    } else if (a == "--neighbours") {
+      o.neighbours = static_cast<int>(parse_int(a, v, 1, 64));
+    } else if (a == "--seconds") {
+      char* end = nullptr;
+      o.seconds = std::strtod(v.c_str(), &end);
+      if (*end != '\0' || !(o.seconds > 0 && o.seconds <= 600)) fail("--seconds: '" + v + "' is not in (0, 600]");
+    } else if (a == "--repeats") {
+      o.repeats = static_cast<int>(parse_int(a, v, 1, 100));
+    } else if (a == "--bytes") {
+      const auto parts = split(v);
+      if (parts.size() != 3) fail("--bytes: expected PERCEPTION,EXPORT,DECISION, got '" + v + "'");
+      o.perception_bytes = static_cast<std::size_t>(parse_int(a, parts[0], sizeof(Header), 60000));
+      o.export_bytes = static_cast<std::size_t>(parse_int(a, parts[1], sizeof(Header), 60000));
+      o.decision_bytes = static_cast<std::size_t>(parse_int(a, parts[2], sizeof(Header), 60000));
+    } else {
+      fail("unknown option " + a);
+    }
+  }
+  return o;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    const Options opt = parse(argc, argv);
+    const long cores = ::sysconf(_SC_NPROCESSORS_ONLN);
+    std::printf("machine: %ld cores; UDP on 127.0.0.1, one process per agent, %d exports out and in per agent and round, "
+                "datagrams of %zu/%zu/%zu bytes; %.1f s per run, medians of %d runs interleaved across N\n",
+                cores, opt.neighbours, opt.perception_bytes, opt.export_bytes, opt.decision_bytes, opt.seconds,
+                opt.repeats);
+    std::fflush(stdout);  // the header before stderr's progress lines
+    std::vector<std::vector<Result>> runs(opt.agents.size());
+    for (int rep = 0; rep < opt.repeats; ++rep) {
+      for (std::size_t i = 0; i < opt.agents.size(); ++i) {
+        runs[i].push_back(run_once(opt.agents[i], opt));
+        std::fprintf(stderr, "  run %d/%d, N = %d: %.1f rounds/s\n", rep + 1, opt.repeats, opt.agents[i],
+                     runs[i].back().rounds_per_s);
+      }
+    }
+    std::printf("%-6s %10s %16s %8s %18s %8s %16s %8s %6s\n", "N", "rounds/s", "us/round/agent", "ratio",
+                "cpu_us/agent-round", "ratio", "cpu_us/datagram", "ratio", "cores");
+    double base_wall = 0, base_cpu = 0, base_msg = 0;
+    for (std::size_t i = 0; i < opt.agents.size(); ++i) {
+      const int n = opt.agents[i];
+      const int k = std::min(opt.neighbours, n - 1);
+      std::vector<double> rate, cpu, util;
+      for (const Result& r : runs[i]) {
+        rate.push_back(r.rounds_per_s);
+        cpu.push_back(r.cpu_s_per_round);
+        util.push_back(r.util);
+      }
+      const double rps = median(rate);
+      const double wall_us = 1e6 / (rps * n);
+      const double cpu_us = 1e6 * median(cpu) / n;
+      const double msg_us = cpu_us / (2.0 + 2.0 * k);  // a datagram sent or taken, as bench/README counts
+      if (i == 0) base_wall = wall_us, base_cpu = cpu_us, base_msg = msg_us;
+      std::printf("%-6d %10.1f %16.2f %7.2fx %18.2f %7.2fx %16.2f %7.2fx %6.2f\n", n, rps, wall_us, wall_us / base_wall,
+                  cpu_us, cpu_us / base_cpu, msg_us, msg_us / base_msg, median(util));
+    }
+    std::printf("(us/round/agent: wall time per agent and round; cpu_us: user+sys of every process, the coordinator's "
+                "included, per agent and round and per datagram an agent sends or takes (2 + 2 x %d); cores: CPU "
+                "over wall time)\n",
+                opt.neighbours);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_floor: %s\n", e.what());
+    return 1;
+  }
+}
