@@ -9,8 +9,11 @@
 //
 // Prints one row per N (medians over --repeats runs, interleaved across N), with each figure's
 // ratio to the first N's.
+// With --touch KB every agent also walks KB of its own memory (one write per cache line) for each
+// datagram it takes: a stand-in for a middleware's per-message working set, to see what the
+// machine's caches charge when N processes take turns on its cores.
 // Usage: bench_floor [--agents 25,50,100,200] [--neighbours K] [--seconds S] [--repeats R]
-//                    [--bytes PERCEPTION,EXPORT,DECISION]
+//                    [--bytes PERCEPTION,EXPORT,DECISION] [--touch KB]
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
@@ -56,7 +59,13 @@ struct Options {
   int repeats = 3;
   // firl's messages on the wire, roughly (idl/firl.idl with a neighbourhood of 7, and RTPS's headers).
   std::size_t perception_bytes = 360, export_bytes = 200, decision_bytes = 160;
+  std::size_t touch_bytes = 0;  // memory an agent walks per datagram it takes
 };
+
+// One write per cache line of `bytes` of `mem`; volatile, so the walk is not optimised away.
+void touch(volatile uint8_t* mem, std::size_t bytes) {
+  for (std::size_t i = 0; i < bytes; i += 64) mem[i] = static_cast<uint8_t>(mem[i] + 1);
+}
 
 [[noreturn]] void fail(const std::string& what) { throw std::runtime_error(what); }
 
@@ -102,6 +111,7 @@ void send_to(int fd, const sockaddr_in& to, std::vector<char>& buf, const Header
 [[noreturn]] void agent_main(uint32_t id, const Endpoint& self, const sockaddr_in& coordinator,
                              const std::vector<sockaddr_in>& successors, const Options& opt, double* cpu_out) {
   std::vector<char> in(64 * 1024), exp(opt.export_bytes), dec(opt.decision_bytes);
+  std::vector<uint8_t> working(std::max<std::size_t>(opt.touch_bytes, 1));
   uint32_t round = 0, pending[2] = {0, 0};
   bool perceived = false;
   double cpu_start = 0;
@@ -114,6 +124,7 @@ void send_to(int fd, const sockaddr_in& to, std::vector<char>& buf, const Header
     }
     Header h;
     std::memcpy(&h, in.data(), sizeof h);
+    touch(working.data(), opt.touch_bytes);
     if (h.kind == kPerception) {
       if (h.flag == kStop) {
         *cpu_out = self_cpu() - cpu_start;
@@ -248,7 +259,7 @@ Options parse(int argc, char** argv) {
     if (a == "--help" || a == "-h") {
       std::printf(
           "usage: bench_floor [--agents 25,50,100,200] [--neighbours K] [--seconds S] [--repeats R]\n"
-          "                   [--bytes PERCEPTION,EXPORT,DECISION]\n");
+          "                   [--bytes PERCEPTION,EXPORT,DECISION] [--touch KB]\n");
       std::exit(0);
     }
     if (i + 1 >= argc) fail("missing value after " + a);
@@ -271,6 +282,8 @@ Options parse(int argc, char** argv) {
       o.perception_bytes = static_cast<std::size_t>(parse_int(a, parts[0], sizeof(Header), 60000));
       o.export_bytes = static_cast<std::size_t>(parse_int(a, parts[1], sizeof(Header), 60000));
       o.decision_bytes = static_cast<std::size_t>(parse_int(a, parts[2], sizeof(Header), 60000));
+    } else if (a == "--touch") {
+      o.touch_bytes = static_cast<std::size_t>(parse_int(a, v, 0, 64 * 1024)) * 1024;
     } else {
       fail("unknown option " + a);
     }
@@ -285,9 +298,10 @@ int main(int argc, char** argv) {
     const Options opt = parse(argc, argv);
     const long cores = ::sysconf(_SC_NPROCESSORS_ONLN);
     std::printf("machine: %ld cores; UDP on 127.0.0.1, one process per agent, %d exports out and in per agent and round, "
-                "datagrams of %zu/%zu/%zu bytes; %.1f s per run, medians of %d runs interleaved across N\n",
-                cores, opt.neighbours, opt.perception_bytes, opt.export_bytes, opt.decision_bytes, opt.seconds,
-                opt.repeats);
+                "datagrams of %zu/%zu/%zu bytes, %zu KB walked per datagram taken; %.1f s per run, medians of %d runs "
+                "interleaved across N\n",
+                cores, opt.neighbours, opt.perception_bytes, opt.export_bytes, opt.decision_bytes,
+                opt.touch_bytes / 1024, opt.seconds, opt.repeats);
     std::fflush(stdout);  // the header before stderr's progress lines
     std::vector<std::vector<Result>> runs(opt.agents.size());
     for (int rep = 0; rep < opt.repeats; ++rep) {

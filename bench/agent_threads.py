@@ -1,0 +1,227 @@
+#!/usr/bin/env python3
+"""Where an agent process's CPU goes, per thread, while a swarm runs its rounds.
+
+Launches a swarm of N agent processes through the discovery server (loopback UDP only, its own
+DDS domain), waits until every agent is present, then takes each agent thread's CPU time and
+context switches (/proc/PID/task/TID) over a window of rounds. Per agent it prints each thread's
+cost per second and per round, and splits the round's cost in two: the busiest thread (the DDS
+receive thread that runs the rounds) per message an agent sends or takes (2 + 2 x exports
+heard: its perception, its decision, its exports out and in), and the other threads (timers,
+heartbeats, discovery), whose cost comes per second, not per round. Run at two N, the split
+tells a growth in N apart: more messages, dearer messages, or slower rounds.
+
+Usage: bench/agent_threads.py [--build build] [--agents 200] [--rounds 300] [--seconds 5]
+                              [--settle 8] [--domain 225]
+(FIRL_PROFILES and the other FIRL_ variables pass through to the swarm.)
+"""
+import argparse
+import os
+import re
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+HZ = os.sysconf("SC_CLK_TCK")
+
+
+def children(pid):
+    out = []
+    try:
+        for t in os.listdir(f"/proc/{pid}/task"):
+            with open(f"/proc/{pid}/task/{t}/children") as f:
+                out += [int(x) for x in f.read().split()]
+    except OSError:
+        pass
+    return out
+
+
+def tree(root):
+    todo, seen = [root], []
+    while todo:
+        p = todo.pop()
+        seen.append(p)
+        todo += children(p)
+    return seen
+
+
+def comm(pid):
+    try:
+        with open(f"/proc/{pid}/comm") as f:
+            return f.read().strip()
+    except OSError:
+        return ""
+
+
+def thread_sample(pid):
+    """[(cpu ticks, voluntary switches, involuntary switches)] per thread of pid, in tid order."""
+    rows = []
+    for tid in sorted(int(t) for t in os.listdir(f"/proc/{pid}/task")):
+        with open(f"/proc/{pid}/task/{tid}/stat") as f:
+            stat = f.read()
+        fields = stat[stat.rindex(")") + 2:].split()
+        vol = invol = 0
+        with open(f"/proc/{pid}/task/{tid}/status") as f:
+            for line in f:
+                if line.startswith("voluntary_ctxt_switches"):
+                    vol = int(line.split()[1])
+                elif line.startswith("nonvoluntary_ctxt_switches"):
+                    invol = int(line.split()[1])
+        rows.append((int(fields[11]) + int(fields[12]), vol, invol))
+    return rows
+
+
+def sample(agents):
+    out = {}
+    for p in agents:
+        try:
+            out[p] = thread_sample(p)
+        except OSError:
+            pass  # an agent that exited: left out of both ends of the window
+    return out
+
+
+def window(before, after, seconds):
+    """Per thread slot, summed over the agents seen at both ends with the same threads:
+    (ms of CPU, voluntary switches, involuntary switches) per agent and second."""
+    slots, n = {}, 0
+    for p, rb in after.items():
+        ra = before.get(p)
+        if ra is None or len(ra) != len(rb):
+            continue
+        n += 1
+        for i, (x, y) in enumerate(zip(ra, rb)):
+            s = slots.setdefault(i, [0, 0, 0])
+            for k in range(3):
+                s[k] += y[k] - x[k]
+    if n == 0:
+        raise SystemExit("agent_threads: no agent process lasted the whole window")
+    return n, {i: (1000.0 * c / HZ / n / seconds, v / n / seconds, iv / n / seconds) for i, (c, v, iv) in slots.items()}
+
+
+def lines(path):
+    try:
+        with open(path) as f:
+            return sum(1 for _ in f)
+    except OSError:
+        return 0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--agents", type=int, default=200)
+    ap.add_argument("--rounds", type=int, default=300, help="rounds per episode (episodes repeat)")
+    ap.add_argument("--seconds", type=float, default=5.0, help="each window")
+    ap.add_argument("--settle", type=float, default=8.0, help="wait after every agent is present")
+    ap.add_argument("--domain", type=int, default=225)
+    a = ap.parse_args()
+    for bad, what in ((a.agents < 2, f"--agents {a.agents}: at least 2"), (a.rounds < 1, f"--rounds {a.rounds}: at least 1"),
+                      (a.seconds <= 0, f"--seconds {a.seconds}: more than 0"), (a.settle < 0, f"--settle {a.settle}: 0 or more"),
+                      (not 0 <= a.domain <= 232, f"--domain {a.domain}: a DDS domain id in [0, 232]")):
+        if bad:
+            raise SystemExit(f"agent_threads: {what}")
+    firl = os.path.join(a.build, "bin", "firl")
+    if not os.access(firl, os.X_OK):
+        raise SystemExit(f"agent_threads: no {firl}: build first (scripts/build.sh)")
+
+    rows = int(a.agents ** 0.5)
+    while a.agents % rows:
+        rows -= 1
+    out = tempfile.mkdtemp(prefix="firl-agent-threads.")
+    run = os.path.join(out, "run")
+    with open(os.path.join(out, "swarm.yaml"), "w") as f:
+        f.write(f"world: {{lattice_rows: {rows}, lattice_cols: {a.agents // rows}}}\n"
+                f"episode: {{rounds: {a.rounds}, episodes: 100000}}\n"
+                "agent: {policy: random, export_deadline_ms: 5000}\n"
+                "coordinator: {discovery_timeout_s: 120, decision_deadline_ms: 10000}\n"
+                f"dds: {{export_scope: radio, scope_by: auto, profile: discovery-server, "
+                f"server: \"127.0.0.1:{12000 + a.domain}\", interfaces: [127.0.0.1]}}\n"
+                f"launch: {{mode: eval, agents: processes, out: {run}, max_restarts: 0, discovery_server: true}}\n")
+    env = dict(os.environ, FIRL_DOMAIN=str(a.domain))
+    log = open(os.path.join(out, "launch.log"), "w")
+    launch = subprocess.Popen([firl, "launch", os.path.join(out, "swarm.yaml")], env=env, stdout=log,
+                              stderr=subprocess.STDOUT)
+    try:
+        coord_log = os.path.join(run, "logs", "coordinator.log")
+        deadline = time.time() + 150
+        present = None
+        while present is None:
+            if launch.poll() is not None:
+                raise SystemExit(f"agent_threads: firl launch exited ({launch.returncode}); see {out}/launch.log")
+            if time.time() > deadline:
+                raise SystemExit(f"agent_threads: the agents were not all present after 150 s; see {coord_log}")
+            try:
+                with open(coord_log) as f:
+                    m = re.search(r"present after ([0-9.]+)", f.read())
+                    present = float(m.group(1)) if m else None
+            except OSError:
+                pass
+            time.sleep(0.5)
+        print(f"machine: {os.cpu_count()} cores; N = {a.agents} agents through the discovery server, "
+              f"episodes of {a.rounds} rounds; all present after {present:.2f} s", file=sys.stderr)
+        time.sleep(a.settle)
+        procs = tree(launch.pid)
+        agents = [p for p in procs if comm(p).startswith("firl-agent")]
+        if len(agents) != a.agents:
+            raise SystemExit(f"agent_threads: found {len(agents)} agent processes under the launch, not {a.agents}")
+        steps = os.path.join(run, "steps.csv")
+        # Each end's sample takes a while with hundreds of threads: the rounds are counted and
+        # the clock read on the same side of it at both ends.
+        r0, t0, s0 = lines(steps), time.time(), sample(agents)
+        time.sleep(a.seconds)
+        r1, t1, s1 = lines(steps), time.time(), sample(agents)
+    finally:
+        if launch.poll() is None:
+            launch.send_signal(signal.SIGINT)  # firl launch stops its processes
+            try:
+                launch.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                for p in reversed(tree(launch.pid)):
+                    try:
+                        os.kill(p, signal.SIGKILL)
+                    except ProcessLookupError:
+                        pass
+                launch.wait()
+        log.close()
+
+    heard = []
+    for name in os.listdir(os.path.join(run, "logs")):
+        if name.startswith("agent_"):
+            with open(os.path.join(run, "logs", name)) as f:
+                m = re.findall(r"exports heard ([0-9.]+)", f.read())
+                if m:
+                    heard.append(float(m[-1]))
+    rounds = r1 - r0
+    rate = rounds / (t1 - t0)
+    n_run, run_w = window(s0, s1, t1 - t0)
+    if rounds <= 0:
+        raise SystemExit("agent_threads: no round ended in the running window")
+    print(f"N = {n_run}: {rate:.1f} rounds/s in the running window ({rounds} rounds in {t1 - t0:.1f} s); "
+          f"exports heard per agent and round, median over agents: "
+          f"{statistics.median(heard) if heard else float('nan'):.2f}")
+    fmt = "{:<8} {:>12} {:>14} {:>12} {:>14} {:>16}"
+    print(fmt.format("thread", "ms/agent-s", "wakes/agent-s", "ms/round", "wakes/round", "preempted/agent-s"))
+    tot = [0.0, 0.0]
+    for i in sorted(run_w):
+        ms, wakes, preempted = run_w[i]
+        tot = [tot[0] + ms, tot[1] + wakes]
+        if ms == 0 and wakes == 0:
+            continue
+        print(fmt.format(f"{i}{' main' if i == 0 else ''}", f"{ms:.3f}", f"{wakes:.2f}", f"{ms / rate:.4f}",
+                         f"{wakes / rate:.3f}", f"{preempted:.2f}"))
+    print(fmt.format("all", f"{tot[0]:.3f}", f"{tot[1]:.2f}", f"{tot[0] / rate:.4f}", f"{tot[1] / rate:.3f}", ""))
+    busiest = max(run_w, key=lambda i: run_w[i][0])
+    others = tot[0] - run_w[busiest][0]
+    if heard:
+        msgs = 2 + 2 * statistics.median(heard)
+        print(f"per agent and round: {tot[0] / rate:.4f} ms = thread {busiest} {run_w[busiest][0] / rate:.4f} ms "
+              f"({msgs:.1f} messages x {1000 * run_w[busiest][0] / rate / msgs:.2f} us) + the others "
+              f"{others / rate:.4f} ms ({others:.3f} ms per agent-second over {rate:.1f} rounds/s)")
+    print(f"(threads by creation order, 0 the main thread; wakes: voluntary context switches; logs in {out})")
+
+
+if __name__ == "__main__":
+    main()
