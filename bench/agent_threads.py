@@ -11,7 +11,9 @@ heartbeats, discovery), whose cost comes per second, not per round. Run at two N
 tells a growth in N apart: more messages, dearer messages, or slower rounds.
 
 Usage: bench/agent_threads.py [--build build] [--agents 200] [--rounds 300] [--seconds 5]
-                              [--settle 8] [--domain 225]
+                              [--settle 8] [--domain 225] [--world "comm_range: 400"]
+--world adds keys to the world section: a wider radio at a small N gives it the neighbourhoods of
+a large one, so the two compare at the same messages per round.
 (FIRL_PROFILES and the other FIRL_ variables pass through to the swarm.)
 """
 import argparse
@@ -117,6 +119,7 @@ def main():
     ap.add_argument("--seconds", type=float, default=5.0, help="each window")
     ap.add_argument("--settle", type=float, default=8.0, help="wait after every agent is present")
     ap.add_argument("--domain", type=int, default=225)
+    ap.add_argument("--world", default="", help='more world keys, e.g. "comm_range: 400"')
     a = ap.parse_args()
     for bad, what in ((a.agents < 2, f"--agents {a.agents}: at least 2"), (a.rounds < 1, f"--rounds {a.rounds}: at least 1"),
                       (a.seconds <= 0, f"--seconds {a.seconds}: more than 0"), (a.settle < 0, f"--settle {a.settle}: 0 or more"),
@@ -133,7 +136,8 @@ def main():
     out = tempfile.mkdtemp(prefix="firl-agent-threads.")
     run = os.path.join(out, "run")
     with open(os.path.join(out, "swarm.yaml"), "w") as f:
-        f.write(f"world: {{lattice_rows: {rows}, lattice_cols: {a.agents // rows}}}\n"
+        world = f", {a.world}" if a.world.strip() else ""
+        f.write(f"world: {{lattice_rows: {rows}, lattice_cols: {a.agents // rows}{world}}}\n"
                 f"episode: {{rounds: {a.rounds}, episodes: 100000}}\n"
                 "agent: {policy: random, export_deadline_ms: 5000}\n"
                 "coordinator: {discovery_timeout_s: 120, decision_deadline_ms: 10000}\n"

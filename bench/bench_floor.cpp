@@ -73,11 +73,18 @@ double cpu_seconds(const rusage& ru) {
   return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
 }
 
-double self_cpu() {
+// What an agent process spent: CPU seconds, and the times it blocked (voluntary context switches).
+struct Usage {
+  double cpu = 0, wakes = 0;
+};
+
+Usage self_usage() {
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
-  return cpu_seconds(ru);
+  return {cpu_seconds(ru), double(ru.ru_nvcsw)};
 }
+
+double self_cpu() { return self_usage().cpu; }
 
 struct Endpoint {
   int fd = -1;
@@ -107,14 +114,14 @@ void send_to(int fd, const sockaddr_in& to, std::vector<char>& buf, const Header
   }
 }
 
-// One agent process: `successors` get its exports. Its CPU over the timed window goes to *cpu_out.
+// One agent process: `successors` get its exports. Its usage over the timed window goes to *out.
 [[noreturn]] void agent_main(uint32_t id, const Endpoint& self, const sockaddr_in& coordinator,
-                             const std::vector<sockaddr_in>& successors, const Options& opt, double* cpu_out) {
+                             const std::vector<sockaddr_in>& successors, const Options& opt, Usage* out) {
   std::vector<char> in(64 * 1024), exp(opt.export_bytes), dec(opt.decision_bytes);
   std::vector<uint8_t> working(std::max<std::size_t>(opt.touch_bytes, 1));
   uint32_t round = 0, pending[2] = {0, 0};
   bool perceived = false;
-  double cpu_start = 0;
+  Usage start;
   const auto k = static_cast<uint32_t>(successors.size());
   for (;;) {
     const ssize_t n = ::recv(self.fd, in.data(), in.size(), 0);
@@ -127,10 +134,11 @@ void send_to(int fd, const sockaddr_in& to, std::vector<char>& buf, const Header
     touch(working.data(), opt.touch_bytes);
     if (h.kind == kPerception) {
       if (h.flag == kStop) {
-        *cpu_out = self_cpu() - cpu_start;
+        const Usage end = self_usage();
+        *out = Usage{end.cpu - start.cpu, end.wakes - start.wakes};
         std::_Exit(0);
       }
-      if (h.flag == kMarkStart) cpu_start = self_cpu();
+      if (h.flag == kMarkStart) start = self_usage();
       round = h.round;
       perceived = true;
       for (const sockaddr_in& to : successors) send_to(self.fd, to, exp, Header{kExport, round, kNone, id});
@@ -148,6 +156,7 @@ void send_to(int fd, const sockaddr_in& to, std::vector<char>& buf, const Header
 struct Result {
   double rounds_per_s = 0, cpu_s_per_round = 0;  // the whole swarm's CPU (coordinator included)
   double util = 0;                               // CPU over wall time (cores busy)
+  double wakes_per_agent_round = 0;              // an agent's voluntary context switches
 };
 
 Result run_once(int agents, const Options& opt) {
@@ -155,9 +164,9 @@ Result run_once(int agents, const Options& opt) {
   Endpoint coord = bound_socket();
   std::vector<Endpoint> ends;
   for (int i = 0; i < agents; ++i) ends.push_back(bound_socket());
-  auto* cpu = static_cast<double*>(
-      ::mmap(nullptr, sizeof(double) * agents, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0));
-  if (cpu == MAP_FAILED) fail("mmap");
+  void* shared = ::mmap(nullptr, sizeof(Usage) * agents, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  if (shared == MAP_FAILED) fail("mmap");
+  auto* usage = static_cast<Usage*>(shared);
   std::vector<pid_t> pids;
   auto kill_all = [&] {
     for (pid_t p : pids) ::kill(p, SIGKILL);
@@ -174,7 +183,7 @@ Result run_once(int agents, const Options& opt) {
     }
     if (pid == 0) {
       ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-      agent_main(static_cast<uint32_t>(i), ends[i], coord.addr, successors, opt, &cpu[i]);
+      agent_main(static_cast<uint32_t>(i), ends[i], coord.addr, successors, opt, &usage[i]);
     }
     pids.push_back(pid);
   }
@@ -216,15 +225,17 @@ Result run_once(int agents, const Options& opt) {
       if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) fail("an agent process failed");
     }
     pids.clear();
-    for (int i = 0; i < agents; ++i) total_cpu += cpu[i];
+    double wakes = 0;
+    for (int i = 0; i < agents; ++i) total_cpu += usage[i].cpu, wakes += usage[i].wakes;
     r.rounds_per_s = timed / wall;
+    r.wakes_per_agent_round = wakes / agents / timed;
     r.cpu_s_per_round = total_cpu / timed;
     r.util = total_cpu / wall;
   } catch (...) {
     kill_all();
     throw;
   }
-  ::munmap(cpu, sizeof(double) * agents);
+  ::munmap(shared, sizeof(Usage) * agents);
   for (Endpoint& e : ends) ::close(e.fd);
   ::close(coord.fd);
   return r;
@@ -311,29 +322,30 @@ int main(int argc, char** argv) {
                      runs[i].back().rounds_per_s);
       }
     }
-    std::printf("%-6s %10s %16s %8s %18s %8s %16s %8s %6s\n", "N", "rounds/s", "us/round/agent", "ratio",
-                "cpu_us/agent-round", "ratio", "cpu_us/datagram", "ratio", "cores");
+    std::printf("%-6s %10s %16s %8s %18s %8s %16s %8s %6s %18s\n", "N", "rounds/s", "us/round/agent", "ratio",
+                "cpu_us/agent-round", "ratio", "cpu_us/datagram", "ratio", "cores", "wakes/agent-round");
     double base_wall = 0, base_cpu = 0, base_msg = 0;
     for (std::size_t i = 0; i < opt.agents.size(); ++i) {
       const int n = opt.agents[i];
       const int k = std::min(opt.neighbours, n - 1);
-      std::vector<double> rate, cpu, util;
+      std::vector<double> rate, cpu, util, wakes;
       for (const Result& r : runs[i]) {
         rate.push_back(r.rounds_per_s);
         cpu.push_back(r.cpu_s_per_round);
         util.push_back(r.util);
+        wakes.push_back(r.wakes_per_agent_round);
       }
       const double rps = median(rate);
       const double wall_us = 1e6 / (rps * n);
       const double cpu_us = 1e6 * median(cpu) / n;
       const double msg_us = cpu_us / (2.0 + 2.0 * k);  // a datagram sent or taken, as bench/README counts
       if (i == 0) base_wall = wall_us, base_cpu = cpu_us, base_msg = msg_us;
-      std::printf("%-6d %10.1f %16.2f %7.2fx %18.2f %7.2fx %16.2f %7.2fx %6.2f\n", n, rps, wall_us, wall_us / base_wall,
-                  cpu_us, cpu_us / base_cpu, msg_us, msg_us / base_msg, median(util));
+      std::printf("%-6d %10.1f %16.2f %7.2fx %18.2f %7.2fx %16.2f %7.2fx %6.2f %18.2f\n", n, rps, wall_us,
+                  wall_us / base_wall, cpu_us, cpu_us / base_cpu, msg_us, msg_us / base_msg, median(util), median(wakes));
     }
     std::printf("(us/round/agent: wall time per agent and round; cpu_us: user+sys of every process, the coordinator's "
                 "included, per agent and round and per datagram an agent sends or takes (2 + 2 x %d); cores: CPU "
-                "over wall time)\n",
+                "over wall time; wakes: an agent's voluntary context switches)\n",
                 opt.neighbours);
     return 0;
   } catch (const std::exception& e) {
