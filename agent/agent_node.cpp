@@ -101,7 +101,7 @@ struct AgentNode::Impl {
   std::map<uint32_t, Export> latest;      // newest export of each sender, of the current run
 
   // Coordinator runs (protocol/messages.hpp, Control). When the coordinator dies the agent just
-  // goes on blocking on its DDS waits (a wake-up every 200 ms and a heartbeat a second); when one
+  // goes on blocking on its DDS waits (a wake-up and a heartbeat a second); when one
   // starts again, its first episode start carries a run id this agent has not been in, and that
   // alone decides: the agent starts that episode afresh whatever its number (the core reset, the
   // old run's neighbour exports and held-back exports forgotten) and retires the old run, whose

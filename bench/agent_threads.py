@@ -17,6 +17,7 @@ a large one, so the two compare at the same messages per round.
 (FIRL_PROFILES and the other FIRL_ variables pass through to the swarm.)
 """
 import argparse
+import math
 import os
 import re
 import signal
@@ -122,7 +123,8 @@ def main():
     ap.add_argument("--world", default="", help='more world keys, e.g. "comm_range: 400"')
     a = ap.parse_args()
     for bad, what in ((a.agents < 2, f"--agents {a.agents}: at least 2"), (a.rounds < 1, f"--rounds {a.rounds}: at least 1"),
-                      (a.seconds <= 0, f"--seconds {a.seconds}: more than 0"), (a.settle < 0, f"--settle {a.settle}: 0 or more"),
+                      (not (math.isfinite(a.seconds) and 0 < a.seconds <= 600), f"--seconds {a.seconds}: in (0, 600]"),
+                      (not (math.isfinite(a.settle) and 0 <= a.settle <= 600), f"--settle {a.settle}: in [0, 600]"),
                       (not 0 <= a.domain <= 232, f"--domain {a.domain}: a DDS domain id in [0, 232]")):
         if bad:
             raise SystemExit(f"agent_threads: {what}")
@@ -148,11 +150,13 @@ def main():
     log = open(os.path.join(out, "launch.log"), "w")
     launch = subprocess.Popen([firl, "launch", os.path.join(out, "swarm.yaml")], env=env, stdout=log,
                               stderr=subprocess.STDOUT)
+    started = set()  # every process seen under the launch: killed by pid if the launch leaves them behind
     try:
         coord_log = os.path.join(run, "logs", "coordinator.log")
         deadline = time.time() + 150
         present = None
         while present is None:
+            started.update(tree(launch.pid))
             if launch.poll() is not None:
                 raise SystemExit(f"agent_threads: firl launch exited ({launch.returncode}); see {out}/launch.log")
             if time.time() > deadline:
@@ -168,6 +172,7 @@ def main():
               f"episodes of {a.rounds} rounds; all present after {present:.2f} s", file=sys.stderr)
         time.sleep(a.settle)
         procs = tree(launch.pid)
+        started.update(procs)
         agents = [p for p in procs if comm(p).startswith("firl-agent")]
         if len(agents) != a.agents:
             raise SystemExit(f"agent_threads: found {len(agents)} agent processes under the launch, not {a.agents}")
@@ -183,12 +188,15 @@ def main():
             try:
                 launch.wait(timeout=60)
             except subprocess.TimeoutExpired:
-                for p in reversed(tree(launch.pid)):
-                    try:
-                        os.kill(p, signal.SIGKILL)
-                    except ProcessLookupError:
-                        pass
+                started.update(tree(launch.pid))
+                launch.kill()
                 launch.wait()
+        for p in started - {launch.pid}:  # any left (the launch died, or was killed): by pid
+            try:
+                if comm(p).startswith(("firl", "fast-discovery")):
+                    os.kill(p, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
         log.close()
 
     heard = []

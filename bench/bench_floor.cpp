@@ -183,7 +183,13 @@ Result run_once(int agents, const Options& opt) {
     }
     if (pid == 0) {
       ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-      agent_main(static_cast<uint32_t>(i), ends[i], coord.addr, successors, opt, &usage[i]);
+      if (::getppid() == 1) std::_Exit(5);  // the parent died before the death signal was set
+      try {
+        agent_main(static_cast<uint32_t>(i), ends[i], coord.addr, successors, opt, &usage[i]);
+      } catch (const std::exception& e) {  // never unwind into the parent's code in a child
+        std::fprintf(stderr, "bench_floor: agent %d: %s\n", i, e.what());
+        std::_Exit(4);
+      }
     }
     pids.push_back(pid);
   }
@@ -195,7 +201,12 @@ Result run_once(int agents, const Options& opt) {
       for (int i = 0; i < agents; ++i) send_to(coord.fd, ends[i].addr, per, Header{kPerception, round, flag, 0});
       for (int got = 0; got < agents;) {
         pollfd p{coord.fd, POLLIN, 0};
-        if (::poll(&p, 1, 5000) == 0)
+        const int polled = ::poll(&p, 1, 5000);
+        if (polled < 0) {
+          if (errno == EINTR) continue;
+          fail(std::string("poll: ") + std::strerror(errno));
+        }
+        if (polled == 0)
           fail("round " + std::to_string(round) + ": " + std::to_string(agents - got) +
                " decisions missing after 5 s (a datagram lost? check net.core.rmem_max)");
         const ssize_t n = ::recv(coord.fd, in.data(), in.size(), 0);
@@ -219,12 +230,14 @@ Result run_once(int agents, const Options& opt) {
     const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
     double total_cpu = self_cpu() - cpu0;
     for (int i = 0; i < agents; ++i) send_to(coord.fd, ends[i].addr, per, Header{kPerception, round, kStop, 0});
-    for (pid_t p : pids) {
+    bool all_ok = true;
+    while (!pids.empty()) {  // a pid reaped leaves the list at once: kill_all() must not signal it
       int status = 0;
-      ::waitpid(p, &status, 0);
-      if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) fail("an agent process failed");
+      ::waitpid(pids.back(), &status, 0);
+      pids.pop_back();
+      all_ok = all_ok && WIFEXITED(status) && WEXITSTATUS(status) == 0;
     }
-    pids.clear();
+    if (!all_ok) fail("an agent process failed (exit status other than 0)");
     double wakes = 0;
     for (int i = 0; i < agents; ++i) total_cpu += usage[i].cpu, wakes += usage[i].wakes;
     r.rounds_per_s = timed / wall;
@@ -308,7 +321,7 @@ int main(int argc, char** argv) {
   try {
     const Options opt = parse(argc, argv);
     const long cores = ::sysconf(_SC_NPROCESSORS_ONLN);
-    std::printf("machine: %ld cores; UDP on 127.0.0.1, one process per agent, %d exports out and in per agent and round, "
+    std::printf("machine: %ld cores; UDP on 127.0.0.1, one process per agent, %d exports (at most N - 1) out and in per agent and round, "
                 "datagrams of %zu/%zu/%zu bytes, %zu KB walked per datagram taken; %.1f s per run, medians of %d runs "
                 "interleaved across N\n",
                 cores, opt.neighbours, opt.perception_bytes, opt.export_bytes, opt.decision_bytes,
@@ -344,8 +357,8 @@ int main(int argc, char** argv) {
                   wall_us / base_wall, cpu_us, cpu_us / base_cpu, msg_us, msg_us / base_msg, median(util), median(wakes));
     }
     std::printf("(us/round/agent: wall time per agent and round; cpu_us: user+sys of every process, the coordinator's "
-                "included, per agent and round and per datagram an agent sends or takes (2 + 2 x %d); cores: CPU "
-                "over wall time; wakes: an agent's voluntary context switches)\n",
+                "included, per agent and round and per datagram an agent sends or takes (2 + 2 x min(%d, N - 1)); "
+                "cores: CPU over wall time; wakes: an agent's voluntary context switches)\n",
                 opt.neighbours);
     return 0;
   } catch (const std::exception& e) {

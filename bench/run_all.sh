@@ -9,7 +9,8 @@
 #   6. weight-push latency to all agents of a 25-agent swarm (bench_weights)
 #   7. with FIRL_BENCH_FULL=1: wall time of the paper's full training budget (100 episodes x 200
 #      rounds, 25 agents), in-process and multi-process (firl train; about 5 and 15+ minutes)
-# Usage: bench/run_all.sh [BUILD_DIR] [N ...]    (N for the swarm section; default 25 50 100 200)
+# Usage: bench/run_all.sh [BUILD_DIR] [N ...]    (N for sections 1 and 2, default 25 50 100 200;
+#                                                section 3 takes the first and the last, default 25 200)
 # Build first with the benchmarks on (the default): scripts/build.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,14 +24,15 @@ bench/swarm_bench.sh "$BUILD" "$@"
 echo
 echo "== 2. the machine's floor under the round (UDP on 127.0.0.1, no DDS) =="
 floor_ns=$(IFS=,; echo "${*:-25,50,100,200}")
-"$BIN/bench_floor" --agents "$floor_ns"
+"$BIN/bench_floor" --agents "$floor_ns" || echo "bench_floor failed"
 echo
 echo "== 3. where an agent's CPU goes, per thread (through the discovery server) =="
 if [[ $# -gt 0 ]]; then ns=("$@"); else ns=(25 200); fi
 ends=("${ns[0]}"); [[ ${#ns[@]} -gt 1 ]] && ends+=("${ns[-1]}")
+threads_log=$(mktemp /tmp/firl-bench-threads.XXXXXX)
 for n in "${ends[@]}"; do
-  bench/agent_threads.py --build "$BUILD" --agents "$n" --domain $(( 224 + $$ % 8 )) 2>/dev/null ||
-    echo "N = $n: agent_threads.py failed"
+  bench/agent_threads.py --build "$BUILD" --agents "$n" --domain $(( 224 + $$ % 8 )) 2>>"$threads_log" ||
+    echo "N = $n: agent_threads.py failed (see $threads_log)"
 done
 echo
 echo "== 4. agent decision latency (8 neighbours, hidden 256) =="

@@ -70,8 +70,10 @@ inline std::atomic<uint64_t>& match_generation() {
 class MatchWatchers {
  public:
   static MatchWatchers& process() {
-    static MatchWatchers w;
-    return w;
+    // Never destroyed: Fast DDS's threads may report a match during the process's exit, after
+    // function-local statics made later than its singletons are gone.
+    static MatchWatchers* w = new MatchWatchers;
+    return *w;
   }
   void add(Signal* s) {
     std::lock_guard<std::mutex> lk(mu_);
@@ -209,8 +211,8 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
 
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
                               const eprosima::fastdds::dds::PublicationMatchedStatus& s) override {
+    counters_.matched.store(s.current_count);  // before on_match's notifications: a woken thread reads it
     matched_with_.on_match(s.last_subscription_handle, s.current_count_change);
-    counters_.matched.store(s.current_count);
     FilterGate::change_made();  // a change of this thread's to a writer's filters is made
   }
 
@@ -356,8 +358,8 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
 
   void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+    counters_.matched.store(s.current_count);  // before on_match's notifications: a woken thread reads it
     matched_with_.on_match(s.last_publication_handle, s.current_count_change);
-    counters_.matched.store(s.current_count);
     if (signal_ != nullptr) signal_->notify();
   }
   void on_sample_lost(eprosima::fastdds::dds::DataReader*, const eprosima::fastdds::dds::SampleLostStatus& s) override {

@@ -134,7 +134,13 @@ bool Signal::wait() {
   // was already seen (it saw the waiter sleeping just as it woke) only makes the loop go round.
   while (fd_seq_.load() == seen_ && !stopped_.load() && !expired) {
     pollfd fds[2] = {{event_fd_, POLLIN, 0}, {timer_fd_, POLLIN, 0}};
-    if (::poll(fds, 2, -1) < 0 && errno != EINTR) break;
+    const int polled = ::poll(fds, 2, -1);
+    if (polled < 0 && errno == EINTR) continue;
+    if (polled < 0 || ((fds[0].revents | fds[1].revents) & (POLLERR | POLLNVAL))) {  // not a wake-up
+      const std::string why = polled < 0 ? std::strerror(errno) : "a closed or broken fd";
+      sleeping_.store(false);
+      throw DdsError("waiting on a wake-up's eventfd and timerfd: " + why);
+    }
     while (::read(event_fd_, &count, sizeof count) > 0) {
     }
     expired = ::read(timer_fd_, &count, sizeof count) > 0;

@@ -38,7 +38,7 @@ uint32_t effective_domain(const config::DdsConfig& cfg);
 std::string profiles_path(const config::DdsConfig& cfg);
 
 // A wake-up shared by several readers: the main loop waits on it, readers notify it on data,
-// stop() wakes everyone for shutdown.
+// stop() wakes everyone for shutdown. One thread waits at a time.
 // Signal(Signal::kMovableDeadline) also has a deadline that any thread can move while the waiter
 // sleeps (arm(), then wait()): an eventfd and a timerfd the waiter polls. Moving the deadline is one
 // system call and wakes no one, where a condition variable's waiter would have to be woken to wait
@@ -64,7 +64,7 @@ class Signal {
   bool arm(std::chrono::steady_clock::time_point deadline);
   // kMovableDeadline only: waits until notified since the last wait, stopped, or the armed
   // deadline passes (arm before each wait: a deadline that passed and was waited out is gone).
-  // Returns false on timeout.
+  // Returns false on timeout. Throws DdsError if the fds cannot be polled.
   bool wait();
   void stop();
   bool stopped() const { return stopped_.load(); }

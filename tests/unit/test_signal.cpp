@@ -64,18 +64,22 @@ TEST(Signal, MovableKeepsANotificationMadeBeforeTheWaitAndCountsItOnce) {
 TEST(Signal, ADeadlineMovedLaterByAnotherThreadDoesNotEndTheWaitEarly) {
   Signal s(Signal::kMovableDeadline);
   const auto t = Clock::now();
-  ASSERT_TRUE(s.arm(t + milliseconds(40)));
+  ASSERT_TRUE(s.arm(t + milliseconds(1000)));
+  double moved_at = 0;
   std::thread mover([&] {
     std::this_thread::sleep_for(milliseconds(10));
-    s.arm(t + milliseconds(200));
+    s.arm(t + milliseconds(1300));
+    moved_at = ms_since(t);
   });
   const bool notified = s.wait();
   const double waited = ms_since(t);
   mover.join();
   EXPECT_FALSE(notified);
-  // Had the move not reached the sleeping waiter, it would have woken at 40 ms. (A mover that
-  // slept past 40 ms makes this fail: rerun; it never has here.)
-  EXPECT_GE(waited, 199.0);
+  // The move must come before the first deadline for the test to say anything (a second of
+  // margin: even a loaded machine runs the mover sooner).
+  ASSERT_LT(moved_at, 1000.0) << "the mover ran too late to test a moved deadline";
+  // Had the move not reached the sleeping waiter, it would have woken at 1000 ms.
+  EXPECT_GE(waited, 1299.0);
 }
 
 TEST(Signal, ADeadlineMovedEarlierByAnotherThreadEndsTheWaitThen) {
@@ -115,21 +119,43 @@ TEST(Signal, ANotifyOrStopFromAnotherThreadWakesAWaitWithNoDeadline) {
   stopper.join();
   EXPECT_TRUE(s.stopped());
   EXPECT_GE(ms_since(t), 29.0);
-  // Stopped: every later wait returns at once.
-  ASSERT_TRUE(s.arm(Clock::time_point::max()));
+  // Stopped: every later wait returns at once (a deadline, so that a regression fails, not hangs).
+  t = Clock::now();
+  ASSERT_TRUE(s.arm(t + std::chrono::seconds(5)));
   EXPECT_TRUE(s.wait());
+  EXPECT_LT(ms_since(t), 4000.0);
+}
+
+TEST(Signal, ADeadlineInThePastEndsTheWaitAtOnce) {
+  Signal s(Signal::kMovableDeadline);
+  for (const Clock::time_point past : {Clock::time_point::min(), Clock::time_point{}, Clock::now() - milliseconds(5)}) {
+    const auto t = Clock::now();
+    ASSERT_TRUE(s.arm(past));
+    EXPECT_FALSE(s.wait());
+    EXPECT_LT(ms_since(t), 4000.0);
+  }
+}
+
+TEST(Signal, ATimerThatFiredWithNoOneWaitingDoesNotEndALaterWaitEarly) {
+  Signal s(Signal::kMovableDeadline);
+  ASSERT_TRUE(s.arm(Clock::now() + milliseconds(5)));
+  std::this_thread::sleep_for(milliseconds(30));  // it fires; nobody reads it
+  const auto t = Clock::now();
+  ASSERT_TRUE(s.arm(t + milliseconds(200)));  // re-arming drops the expiry not read
+  EXPECT_FALSE(s.wait());
+  EXPECT_GE(ms_since(t), 199.0);
 }
 
 // A notification racing the waiter's going to sleep is never lost: 100 000 hand-offs, any of which
-// would sleep to its 10 s deadline if one were.
+// would sleep to its 10 s deadline if one were. Probabilistic: most hand-offs find the
+// notification already counted, and an ordering bug injected on purpose failed it in 3 runs of 4.
 TEST(Signal, NoNotificationIsLostToARaceWithTheWaiter) {
   Signal s(Signal::kMovableDeadline);
   std::atomic<int> posted{0}, taken{0};
   constexpr int kRounds = 100000;
   std::thread producer([&] {
     for (int i = 1; i <= kRounds; ++i) {
-      while (taken.load() < i - 1) {
-      }
+      while (taken.load() < i - 1) std::this_thread::yield();
       posted.store(i);
       s.notify();
     }
