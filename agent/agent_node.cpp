@@ -180,6 +180,15 @@ struct AgentNode::Impl {
     ++scope_changes;
   }
 
+  // Decisions go over the transports, not data-sharing: after a coordinator was killed (SIGKILL)
+  // mid-round, an agent's data-sharing decision writer failed nearly every later write, to the
+  // next coordinator too (CoordinatorRestart.AgentsWaitIdleAndRejoinTheNextCoordinator under
+  // load, 1 run in 4 to 12; bench/HISTORY.md, session 24).
+  std::unique_ptr<dds::Writer<Decision>> make_decision_writer() {
+    return std::make_unique<dds::Writer<Decision>>(*participant, std::string(), std::string(),
+                                                   dds::Delivery::kTransport);
+  }
+
   bool by_topic() const { return config::per_agent_topics(cfg.dds); }
   // Listens to the exports of `ids` (sorted) and no others.
   void subscribe_exports(const std::vector<uint32_t>& ids) {
@@ -348,7 +357,7 @@ struct AgentNode::Impl {
     // topic) of its own.
     perception_in = make_perception_reader();
     export_out = make_export_writer();
-    decision_out = std::make_unique<dds::Writer<Decision>>(*participant);
+    decision_out = make_decision_writer();
     for (dds::Rematch* r : {&rm_perception, &rm_decision, &rm_status, &rm_control, &rm_weights, &rm_export_out})
       *r = dds::Rematch(rematch_first_s());
     rm_exports.clear();
@@ -451,8 +460,7 @@ struct AgentNode::Impl {
       }
     };
     remake(rm_perception, perception_in, [&] { return make_perception_reader(); }, "perception reader");
-    remake(rm_decision, decision_out, [&] { return std::make_unique<dds::Writer<Decision>>(*participant); },
-           "decision writer");
+    remake(rm_decision, decision_out, [&] { return make_decision_writer(); }, "decision writer");
     remake(rm_status, status_out, [&] { return std::make_unique<dds::Writer<Status>>(*participant); },
            "status writer");
     remake(rm_control, control_in, [&] { return std::make_unique<dds::Reader<Control>>(*participant, &signal); },

@@ -147,7 +147,10 @@
          rounds/s against 26.7 / 28.3, 25 agents 249.6 / 252.7 against 245.3 / 238.7 (session 18).
          Exports and decisions are bounded, unkeyed types (idl/firl.idl), so between
          processes of one host Fast DDS can deliver them by data-sharing (its default, AUTO).
-         Decisions go so. Exports go over the transports (dds::Delivery::kTransport in code):
+         Since session 24 neither goes so, decisions too over the transports (in code): after
+         a coordinator was killed mid-round, an agent's data-sharing decision writer failed
+         nearly every later write, to the next coordinator too (1 run in 4 to 12 of a restart
+         test under load; none in 16 over UDP). Exports go over the transports (dds::Delivery::kTransport in code):
          with a reader per neighbour (topics) that was faster since session 17, with one reader
          (partitions) since rounds run on the receive thread (session 22: 25 agents 308.7-337.2
          against 251.4-263.9 rounds/s), and with `local` the receive thread then takes an agent's
@@ -163,8 +166,9 @@
          traffic is one sample per writer and round, so a pool of 32 holds 32 rounds of lag
          (tests/integration/dds_probe.cpp sends a burst of 30). Readers hear one writer per agent
          on one instance: their history is deep enough for every agent's samples of a few rounds.
-         Decisions too, since session 17 (best-effort: 25 agents 253 against 235 rounds/s over
-         UDP). Reliable and over data-sharing, two N = 100 runs had slowed to ~2 rounds/s in their
+         Decisions went so from session 17 to 23 (best-effort: 25 agents 253 against 235
+         rounds/s over UDP then; 320.1 / 350.5 steady over UDP in session 24, against 334.2 /
+         363.6 by data-sharing). Reliable and over data-sharing, two N = 100 runs had slowed to ~2 rounds/s in their
          second episode (session 10, bench/HISTORY.md).
          Readers on other hosts, the recorder's readers and every endpoint under DDS-Security
          (data-sharing off in code) get the same samples over the transports. -->
