@@ -555,7 +555,7 @@ struct AgentNode::Impl {
   void heartbeat(bool force) {
     const std::vector<std::string>& now_linked = linked_to();
     if (now_linked != was_linked) force = true;
-    if (!force && seconds_since(last_heartbeat) < 1.0) return;
+    if (!force && Clock::now() - last_heartbeat < kHeartbeatPeriod) return;
     was_linked = now_linked;
     Status s;
     s.role = Role::kAgent;
@@ -963,9 +963,9 @@ struct AgentNode::Impl {
   bool main_needed = false;  // endpoint_work(), a rejoin or a round that changes the scope waits
   Clock::time_point main_wakes_at = Clock::time_point::min();  // when the main thread's wait ends (armed)
   Clock::time_point main_cap_at = Clock::time_point::max();    // the latest it may end
-  // The main thread's longest sleep: its own timers (heartbeat, endpoint checks, notices) are 1 s
-  // or longer; messages, matches and a round's timers wake it sooner.
-  static constexpr std::chrono::milliseconds kMainWaitCap{1000};
+  // The heartbeat's period, and so the main thread's longest sleep: its other timers (endpoint
+  // checks, notices) are 1 s or longer; messages, matches and a round's timers wake it sooner.
+  static constexpr std::chrono::milliseconds kHeartbeatPeriod{1000};
   bool advancing_on_dds = false;                               // in try_advance()
   uint64_t decided_on_dds = 0, main_wakes = 0;                 // for the exit line
 
@@ -1021,10 +1021,8 @@ struct AgentNode::Impl {
       if (opt.asynchronous) {
         main_wakes_at = next_tick;
       } else {
-        // At most the cap, and no later than the next heartbeat (1 s after the last).
-        const Clock::time_point now = Clock::now();
-        main_cap_at = std::max(now + std::chrono::milliseconds(1),
-                               std::min(now + kMainWaitCap, last_heartbeat + std::chrono::seconds(1)));
+        // No later than the next heartbeat (it is at most a period away: last_heartbeat is past).
+        main_cap_at = std::max(Clock::now() + std::chrono::milliseconds(1), last_heartbeat + kHeartbeatPeriod);
         main_wakes_at = std::min(main_cap_at, next_timer());
       }
       if (!signal.arm(main_wakes_at)) throw std::runtime_error("cannot set the main thread's wake-up timer");
