@@ -40,11 +40,10 @@ InProcessSwarm::InProcessSwarm(uint32_t n, const config::AgentConfig& agent,
     : InProcessSwarm(make_agents(n, agent, world, features, make_policy)) {}
 
 InProcessSwarm::InProcessSwarm(std::vector<AgentCore> agents) : agents_(std::move(agents)) {
-  for (const AgentCore& a : agents_) ids_.push_back(a.id());
-  std::vector<uint32_t> sorted = ids_;
-  std::sort(sorted.begin(), sorted.end());
-  if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
-    throw std::invalid_argument("InProcessSwarm: duplicate agent ids");
+  for (size_t i = 0; i < agents_.size(); ++i) {
+    ids_.push_back(agents_[i].id());
+    if (!index_.emplace(agents_[i].id(), i).second) throw std::invalid_argument("InProcessSwarm: duplicate agent ids");
+  }
 }
 
 void InProcessSwarm::start_episode(uint32_t episode, uint64_t seed, float epsilon) {
@@ -72,11 +71,24 @@ std::vector<Decision> InProcessSwarm::step(const std::vector<Perception>& percep
     exchange_.publish(exports_.back());
   }
 
-  // Delivery: every agent hears every other agent's export (kept for the next round).
-  const std::vector<Export> heard = exchange_.collect(ids_);
-  for (AgentCore& a : agents_)
-    for (const Export& e : heard)
-      if (e.agent_id != a.id()) a.accept_export(e, now_s);
+  // Delivery (kept for the next round): each export to its audience, or to every other agent.
+  // Senders in ascending id, as each agent would take them from a broadcast.
+  std::vector<size_t> by_sender(agents_.size());
+  for (size_t i = 0; i < by_sender.size(); ++i) by_sender[i] = i;
+  std::sort(by_sender.begin(), by_sender.end(), [&](size_t a, size_t b) { return ids_[a] < ids_[b]; });
+  for (size_t j : by_sender) {
+    const Export& e = exports_[j];
+    const std::vector<uint32_t>& audience = perceptions[j].audience;
+    if (audience.empty()) {
+      for (AgentCore& a : agents_)
+        if (a.id() != e.agent_id) a.accept_export(e, now_s);
+      continue;
+    }
+    for (uint32_t id : audience) {
+      const auto it = index_.find(id);
+      if (it != index_.end() && id != e.agent_id) agents_[it->second].accept_export(e, now_s);
+    }
+  }
 
   // Phase 2: every agent decides on its sensed neighbours' exports of this round.
   std::vector<Decision> decisions;

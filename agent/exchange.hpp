@@ -7,6 +7,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
 #include "agent/agent_core.hpp"
@@ -40,9 +41,12 @@ class InMemoryExchange : public Exchange {
   std::map<uint32_t, Export> latest_;
 };
 
-// N agent cores run in synchronous rounds: all begin_round, every export is delivered to every
-// other agent (a broadcast, as over the DDS export topic; each agent's rounds use only the
-// neighbours it senses), all decide on their sensed neighbours' exports of the round.
+// N agent cores run in synchronous rounds: all begin_round, each export is delivered to its
+// audience (the perception's: the agents that may sense its sender next round, as the export
+// filter does over DDS), or to every other agent when the perception names none; all decide on
+// their sensed neighbours' exports of the round. Each agent's rounds use only the neighbours it
+// senses, so the two deliveries give the same rounds when the audience holds every agent that
+// senses the sender in the next round: N x audience deliveries a round instead of N².
 class InProcessSwarm {
  public:
   // Makes the policy of agent `id`.
@@ -75,6 +79,7 @@ class InProcessSwarm {
  private:
   std::vector<AgentCore> agents_;
   std::vector<uint32_t> ids_;  // agents_[i].id()
+  std::unordered_map<uint32_t, size_t> index_;  // agent id -> its index in agents_
   InMemoryExchange exchange_;
   std::vector<Export> exports_;
 };

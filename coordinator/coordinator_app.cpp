@@ -94,13 +94,20 @@ struct CoordinatorApp::Impl {
 
   bool inprocess() const { return cfg.coordinator.inproc; }
 
-  // The radio's reach for exports: each agent is told who is within comm range + margin, and
-  // subscribes to just their exports (agent processes only; in-process agents share memory).
-  // The margin widens when rounds are fast (config::export_reach(c, round_ms)), by the median
-  // period of the last rounds of this episode or, at its start, of the last episode.
+  // The radio's reach for exports: each agent process is told who is within comm range +
+  // margin, and subscribes to just their exports. The margin widens when rounds are fast
+  // (config::export_reach(c, round_ms)), by the median period of the last rounds of this episode
+  // or, at its start, of the last episode. In-process agents get the audience only: their exports
+  // go to it alone in memory (InProcessSwarm::step), the agents an export filter would send them
+  // to over DDS, instead of N² deliveries a round.
   agent::ResendSchedule round_pace;
   void scope_exports(std::vector<Perception>& perceptions) {
-    if (inproc != nullptr || cfg.dds.export_scope != config::ExportScope::kRadio || perceptions.empty()) return;
+    if (perceptions.empty()) return;
+    if (inproc != nullptr) {
+      set_audience(perceptions);
+      return;
+    }
+    if (cfg.dds.export_scope != config::ExportScope::kRadio) return;
     round_pace.round_started(perceptions[0].episode, perceptions[0].round,
                              std::chrono::duration<double, std::milli>(Clock::now().time_since_epoch()).count());
     const double round_ms = round_pace.median_ms();
@@ -108,7 +115,12 @@ struct CoordinatorApp::Impl {
     for (size_t i = 0; i < at.size(); ++i) at[i] = perceptions[i].position;
     auto reach = world::radius_neighbours(at, config::export_reach(cfg, round_ms));
     for (size_t i = 0; i < at.size(); ++i) perceptions[i].nearby = std::move(reach[i]);
-    if (!cfg.dds.filter_exports) return;  // no agent names recipients then
+    if (cfg.dds.filter_exports) set_audience(perceptions);  // else no agent names recipients
+  }
+  // Each perception's audience: who may sense its agent next round (config::export_audience).
+  void set_audience(std::vector<Perception>& perceptions) const {
+    std::vector<Vec2> at(perceptions.size());
+    for (size_t i = 0; i < at.size(); ++i) at[i] = perceptions[i].position;
     auto audience = world::radius_neighbours(at, config::export_audience(cfg));
     for (size_t i = 0; i < at.size(); ++i) perceptions[i].audience = std::move(audience[i]);
   }

@@ -109,6 +109,34 @@ TEST(FirlProgram, ThreeAgentsSourceThetaAndFeatures) {
   EXPECT_EQ(e3[0].features, (std::vector<float>{0.f, 0.f, 0.5f}));
 }
 
+// An export goes to its perception's audience only; an empty audience means every other agent.
+TEST(InProcessDelivery, ExportsReachTheirAudienceOnly) {
+  const std::vector<Vec2> pos = {{0, 0}, {100, 0}, {200, 0}};
+  const std::vector<double> zeta = {0.5, 0.3, 0.1};
+  auto rounds = [&](std::vector<uint32_t> audience_of_0) {
+    InProcessSwarm swarm = field_following_swarm(3);
+    swarm.start_episode(0, 1, 0.0f);
+    std::vector<Perception> p = perceive(pos, zeta, 1, 150);
+    p[0].audience = audience_of_0;  // agents 1 and 2 name none: theirs go to everyone
+    swarm.step(p);
+    swarm.step(perceive(pos, zeta, 2, 150));
+    return swarm.exports();
+  };
+  // Agent 1 senses agent 0: it follows 0's round-1 export when it got it.
+  const std::vector<Export> to_1 = rounds({1});
+  EXPECT_FALSE(to_1[1].source);
+  EXPECT_DOUBLE_EQ(to_1[1].distance, 100.0);
+  const std::vector<Export> to_2 = rounds({2});
+  EXPECT_TRUE(to_2[1].source);  // no export of agent 0 in its table: a source of itself
+  EXPECT_EQ(to_2[1].distance, 0.0);
+  // The others' exports still reach everyone: agent 2 follows agent 1 in both.
+  EXPECT_DOUBLE_EQ(to_1[2].distance, 100.0);
+  EXPECT_DOUBLE_EQ(to_2[2].distance, 100.0);
+  // Unknown ids and the sender itself in an audience are skipped.
+  const std::vector<Export> odd = rounds({0, 7, 1});
+  EXPECT_DOUBLE_EQ(odd[1].distance, 100.0);
+}
+
 TEST(FirlProgram, NoFieldFeatures) {
   AgentCore core = make_core(0, nullptr, config::FeatureSet::kNoField);
   const Export e = core.begin_round(perception(0, 1, {250, 750}, 0.3));
