@@ -12,8 +12,12 @@ tells a growth in N apart: more messages, dearer messages, or slower rounds.
 
 Usage: bench/agent_threads.py [--build build] [--agents 200] [--rounds 300] [--seconds 5]
                               [--settle 8] [--domain 225] [--world "comm_range: 400"]
+                              [--beside 175:256]
 --world adds keys to the world section: a wider radio at a small N gives it the neighbourhoods of
 a large one, so the two compare at the same messages per round.
+--beside K:KB runs K more processes beside the swarm (bench_floor's agents: the round's datagrams
+over loopback UDP, KB of their own memory walked per datagram; 0 for none): the same agents' cost
+per message with and without other processes' working sets in the machine's caches.
 (FIRL_PROFILES and the other FIRL_ variables pass through to the swarm.)
 """
 import argparse
@@ -121,7 +125,15 @@ def main():
     ap.add_argument("--settle", type=float, default=8.0, help="wait after every agent is present")
     ap.add_argument("--domain", type=int, default=225)
     ap.add_argument("--world", default="", help='more world keys, e.g. "comm_range: 400"')
+    ap.add_argument("--beside", default="", metavar="K:KB",
+                    help="K bench_floor processes beside the swarm, each walking KB per datagram")
     a = ap.parse_args()
+    beside = None
+    if a.beside:
+        m = re.fullmatch(r"(\d+):(\d+)", a.beside)
+        if not m or not 1 <= int(m.group(1)) <= 1000 or int(m.group(2)) > 65536:
+            raise SystemExit(f"agent_threads: --beside {a.beside}: K:KB, 1 <= K <= 1000 processes, KB <= 65536")
+        beside = (int(m.group(1)), int(m.group(2)))
     for bad, what in ((a.agents < 2, f"--agents {a.agents}: at least 2"), (a.rounds < 1, f"--rounds {a.rounds}: at least 1"),
                       (not (math.isfinite(a.seconds) and 0 < a.seconds <= 600), f"--seconds {a.seconds}: in (0, 600]"),
                       (not (math.isfinite(a.settle) and 0 <= a.settle <= 600), f"--settle {a.settle}: in [0, 600]"),
@@ -129,8 +141,10 @@ def main():
         if bad:
             raise SystemExit(f"agent_threads: {what}")
     firl = os.path.join(a.build, "bin", "firl")
-    if not os.access(firl, os.X_OK):
-        raise SystemExit(f"agent_threads: no {firl}: build first (scripts/build.sh)")
+    floor = os.path.join(a.build, "bin", "bench_floor")
+    for exe in (firl,) + ((floor,) if beside else ()):
+        if not os.access(exe, os.X_OK):
+            raise SystemExit(f"agent_threads: no {exe}: build first (scripts/build.sh)")
 
     rows = int(a.agents ** 0.5)
     while a.agents % rows:
@@ -148,6 +162,14 @@ def main():
                 f"launch: {{mode: eval, agents: processes, out: {run}, max_restarts: 0, discovery_server: true}}\n")
     env = dict(os.environ, FIRL_DOMAIN=str(a.domain))
     log = open(os.path.join(out, "launch.log"), "w")
+    load = None  # bench_floor beside the swarm: its agents die with it (PR_SET_PDEATHSIG)
+    if beside:
+        load = subprocess.Popen([floor, "--agents", str(beside[0]), "--seconds", "600", "--repeats", "1",
+                                 "--touch", str(beside[1])], stdout=subprocess.DEVNULL,
+                                stderr=open(os.path.join(out, "beside.log"), "w"))
+        time.sleep(2)
+        if load.poll() is not None:
+            raise SystemExit(f"agent_threads: bench_floor exited ({load.returncode}); see {out}/beside.log")
     launch = subprocess.Popen([firl, "launch", os.path.join(out, "swarm.yaml")], env=env, stdout=log,
                               stderr=subprocess.STDOUT)
     started = set()  # every process seen under the launch: killed by pid if the launch leaves them behind
@@ -183,6 +205,14 @@ def main():
         time.sleep(a.seconds)
         r1, t1, s1 = lines(steps), time.time(), sample(agents)
     finally:
+        if load is not None:
+            kids = set(tree(load.pid)) - {load.pid}
+            load.kill()
+            load.wait()
+            for _ in range(100):  # its agents die by their death signal: wait them out
+                if not any(os.path.exists(f"/proc/{p}") and comm(p) == "bench_floor" for p in kids):
+                    break
+                time.sleep(0.05)
         if launch.poll() is None:
             launch.send_signal(signal.SIGINT)  # firl launch stops its processes
             try:
@@ -214,6 +244,8 @@ def main():
     print(f"N = {n_run}: {rate:.1f} rounds/s in the running window ({rounds} rounds in {t1 - t0:.1f} s); "
           f"exports heard per agent and round, median over agents: "
           f"{statistics.median(heard) if heard else float('nan'):.2f}")
+    if beside:
+        print(f"beside the swarm: {beside[0]} bench_floor agent processes walking {beside[1]} KB per datagram")
     fmt = "{:<8} {:>12} {:>14} {:>12} {:>14} {:>16}"
     print(fmt.format("thread", "ms/agent-s", "wakes/agent-s", "ms/round", "wakes/round", "preempted/agent-s"))
     tot = [0.0, 0.0]
