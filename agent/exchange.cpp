@@ -72,7 +72,7 @@ std::vector<Decision> InProcessSwarm::step(const std::vector<Perception>& percep
   }
 
   // Delivery (kept for the next round): each export to its audience, or to every other agent.
-  // Senders in ascending id, as each agent would take them from a broadcast.
+  // Senders in ascending id, the order of InMemoryExchange::collect.
   std::vector<size_t> by_sender(agents_.size());
   for (size_t i = 0; i < by_sender.size(); ++i) by_sender[i] = i;
   std::sort(by_sender.begin(), by_sender.end(), [&](size_t a, size_t b) { return ids_[a] < ids_[b]; });
