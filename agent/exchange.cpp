@@ -71,7 +71,8 @@ std::vector<Decision> InProcessSwarm::step(const std::vector<Perception>& percep
     exchange_.publish(exports_.back());
   }
 
-  // Delivery (kept for the next round): each export to its audience, or to every other agent.
+  // Delivery (kept for the next round): each export to its audience, or to every other agent
+  // when it names none and audiences are not named.
   // Senders in ascending id, the order of InMemoryExchange::collect.
   std::vector<size_t> by_sender(agents_.size());
   for (size_t i = 0; i < by_sender.size(); ++i) by_sender[i] = i;
@@ -79,7 +80,7 @@ std::vector<Decision> InProcessSwarm::step(const std::vector<Perception>& percep
   for (size_t j : by_sender) {
     const Export& e = exports_[j];
     const std::vector<uint32_t>& audience = perceptions[j].audience;
-    if (audience.empty()) {
+    if (audience.empty() && !audiences_named_) {
       for (AgentCore& a : agents_)
         if (a.id() != e.agent_id) a.accept_export(e, now_s);
       continue;

@@ -43,10 +43,12 @@ class InMemoryExchange : public Exchange {
 
 // N agent cores run in synchronous rounds: all begin_round, each export is delivered to its
 // audience (the perception's: the agents that may sense its sender next round, as the export
-// filter does over DDS), or to every other agent when the perception names none; all decide on
-// their sensed neighbours' exports of the round. Each agent's rounds use only the neighbours it
-// senses, so the two deliveries give the same rounds when the audience holds every agent that
-// senses the sender in the next round: N x audience deliveries a round instead of N².
+// filter does over DDS), or to every other agent when the perception names none (unless
+// audiences are named: set_audiences_named); all decide on their sensed neighbours' exports of
+// the round. Each agent's rounds use only the neighbours it senses, so the two deliveries give
+// the same rounds when the audience holds every agent that senses the sender in the next round:
+// N x audience deliveries a round instead of N². An audience's ids are expected distinct; ids
+// of no agent, and the sender's own, are skipped.
 class InProcessSwarm {
  public:
   // Makes the policy of agent `id`.
@@ -66,6 +68,10 @@ class InProcessSwarm {
   // exports() then holds this round's exports in the same order.
   std::vector<Decision> step(const std::vector<Perception>& perceptions, double now_s = 0.0);
 
+  // True: every perception names its export's audience, and an empty one reaches no agent (an
+  // agent with nobody in reach); false (the default): an empty audience reaches every agent.
+  void set_audiences_named(bool named) { audiences_named_ = named; }
+
   // Gives every agent whose policy is a LearnedPolicy this network (std::invalid_argument from
   // LearnedPolicy::set_network when it does not fit).
   void set_network(const std::shared_ptr<const policy::EigenQNet>& net);
@@ -80,6 +86,7 @@ class InProcessSwarm {
   std::vector<AgentCore> agents_;
   std::vector<uint32_t> ids_;  // agents_[i].id()
   std::unordered_map<uint32_t, size_t> index_;  // agent id -> its index in agents_
+  bool audiences_named_ = false;
   InMemoryExchange exchange_;
   std::vector<Export> exports_;
 };

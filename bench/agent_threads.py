@@ -12,12 +12,13 @@ tells a growth in N apart: more messages, dearer messages, or slower rounds.
 
 Usage: bench/agent_threads.py [--build build] [--agents 200] [--rounds 300] [--seconds 5]
                               [--settle 8] [--domain 225] [--world "comm_range: 400"]
-                              [--beside 175:256]
+                              [--beside 175:256 | --beside swarm:175]
 --world adds keys to the world section: a wider radio at a small N gives it the neighbourhoods of
 a large one, so the two compare at the same messages per round.
---beside K:KB runs K more processes beside the swarm (bench_floor's agents: the round's datagrams
-over loopback UDP, KB of their own memory walked per datagram; 0 for none): the same agents' cost
-per message with and without other processes' working sets in the machine's caches.
+--beside K:KB runs K more processes beside the swarm (bench_floor's agents and its coordinator: the
+round's datagrams over loopback UDP, KB of their own memory walked per datagram; 0 for none);
+--beside swarm:K a second firl swarm of K agents (the next DDS domain, its own server): the same
+agents' cost with and without other processes' working sets in the machine's caches.
 (FIRL_PROFILES and the other FIRL_ variables pass through to the swarm.)
 """
 import argparse
@@ -116,6 +117,83 @@ def lines(path):
         return 0
 
 
+class Swarm:
+    """A `firl launch` of n agent processes through its own discovery server on 127.0.0.1, random
+    walk, in its own DDS domain; stop() ends it and kills by pid whatever it leaves behind."""
+
+    def __init__(self, firl, out, name, n, rounds, world_keys, domain):
+        rows = int(n ** 0.5)
+        while n % rows:
+            rows -= 1
+        self.firl, self.domain = firl, domain
+        self.run = os.path.join(out, "run" if name == "swarm" else f"run-{name}")
+        self.yaml = os.path.join(out, f"{name}.yaml")
+        self.log_path = os.path.join(out, f"launch-{name}.log" if name != "swarm" else "launch.log")
+        self.n, self.launch, self.started = n, None, set()
+        world = f", {world_keys}" if world_keys.strip() else ""
+        with open(self.yaml, "w") as f:
+            f.write(f"world: {{lattice_rows: {rows}, lattice_cols: {n // rows}{world}}}\n"
+                    f"episode: {{rounds: {rounds}, episodes: 100000}}\n"
+                    "agent: {policy: random, export_deadline_ms: 5000}\n"
+                    "coordinator: {discovery_timeout_s: 120, decision_deadline_ms: 10000}\n"
+                    f"dds: {{export_scope: radio, scope_by: auto, profile: discovery-server, "
+                    f"server: \"127.0.0.1:{12000 + domain}\", interfaces: [127.0.0.1]}}\n"
+                    f"launch: {{mode: eval, agents: processes, out: {self.run}, max_restarts: 0, "
+                    f"discovery_server: true}}\n")
+
+    def start(self):
+        env = dict(os.environ, FIRL_DOMAIN=str(self.domain))
+        with open(self.log_path, "w") as log:
+            self.launch = subprocess.Popen([self.firl, "launch", self.yaml], env=env, stdout=log,
+                                           stderr=subprocess.STDOUT)
+
+    def wait_present(self):
+        """Seconds until the coordinator saw every agent (its log), waiting at most 150 s."""
+        coord_log = os.path.join(self.run, "logs", "coordinator.log")
+        deadline = time.time() + 150
+        while True:
+            self.started.update(tree(self.launch.pid))
+            if self.launch.poll() is not None:
+                raise SystemExit(f"agent_threads: firl launch exited ({self.launch.returncode}); see {self.log_path}")
+            if time.time() > deadline:
+                raise SystemExit(f"agent_threads: the agents were not all present after 150 s; see {coord_log}")
+            try:
+                with open(coord_log) as f:
+                    m = re.search(r"present after ([0-9.]+)", f.read())
+                    if m:
+                        return float(m.group(1))
+            except OSError:
+                pass
+            time.sleep(0.5)
+
+    def agents(self):
+        procs = tree(self.launch.pid)
+        self.started.update(procs)
+        agents = [p for p in procs if comm(p).startswith("firl-agent")]
+        if len(agents) != self.n:
+            raise SystemExit(f"agent_threads: found {len(agents)} agent processes under the launch, not {self.n}")
+        return agents
+
+    def stop(self):
+        if self.launch is None:
+            return
+        if self.launch.poll() is None:
+            self.started.update(tree(self.launch.pid))
+            self.launch.send_signal(signal.SIGINT)  # firl launch stops its processes
+            try:
+                self.launch.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                self.started.update(tree(self.launch.pid))
+                self.launch.kill()
+                self.launch.wait()
+        for p in self.started - {self.launch.pid}:  # any left (the launch died, or was killed): by pid
+            try:
+                if comm(p).startswith(("firl", "fast-discovery")):
+                    os.kill(p, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--build", default="build")
@@ -125,109 +203,84 @@ def main():
     ap.add_argument("--settle", type=float, default=8.0, help="wait after every agent is present")
     ap.add_argument("--domain", type=int, default=225)
     ap.add_argument("--world", default="", help='more world keys, e.g. "comm_range: 400"')
-    ap.add_argument("--beside", default="", metavar="K:KB",
-                    help="K bench_floor processes beside the swarm, each walking KB per datagram")
+    ap.add_argument("--beside", default="", metavar="K:KB|swarm:K",
+                    help="K bench_floor processes beside the swarm, each walking KB per datagram; "
+                         "or a second swarm of K agents")
     a = ap.parse_args()
-    beside = None
+    beside = None  # ("floor", K, KB) or ("swarm", K)
     if a.beside:
         m = re.fullmatch(r"(\d+):(\d+)", a.beside)
-        if not m or not 1 <= int(m.group(1)) <= 1000 or int(m.group(2)) > 65536:
-            raise SystemExit(f"agent_threads: --beside {a.beside}: K:KB, 1 <= K <= 1000 processes, KB <= 65536")
-        beside = (int(m.group(1)), int(m.group(2)))
+        w = re.fullmatch(r"swarm:(\d+)", a.beside)
+        if m and 2 <= int(m.group(1)) <= 1000 and int(m.group(2)) <= 65536:
+            beside = ("floor", int(m.group(1)), int(m.group(2)))
+        elif w and 2 <= int(w.group(1)) <= 1000:
+            beside = ("swarm", int(w.group(1)))
+        else:
+            raise SystemExit(f"agent_threads: --beside {a.beside}: K:KB (2 <= K <= 1000 bench_floor agents, "
+                             f"KB <= 65536) or swarm:K (2 <= K <= 1000 agents)")
+        if a.settle + a.seconds + 2 * 150 > 590:
+            raise SystemExit("agent_threads: --beside: --settle + --seconds must leave the load running "
+                             "through the window (at most 290 s together)")
     for bad, what in ((a.agents < 2, f"--agents {a.agents}: at least 2"), (a.rounds < 1, f"--rounds {a.rounds}: at least 1"),
                       (not (math.isfinite(a.seconds) and 0 < a.seconds <= 600), f"--seconds {a.seconds}: in (0, 600]"),
                       (not (math.isfinite(a.settle) and 0 <= a.settle <= 600), f"--settle {a.settle}: in [0, 600]"),
-                      (not 0 <= a.domain <= 232, f"--domain {a.domain}: a DDS domain id in [0, 232]")):
+                      (not 0 <= a.domain <= (231 if beside and beside[0] == "swarm" else 232),
+                       f"--domain {a.domain}: a DDS domain id in [0, 232] (231 with --beside swarm:K, which takes the next)")):
         if bad:
             raise SystemExit(f"agent_threads: {what}")
     firl = os.path.join(a.build, "bin", "firl")
     floor = os.path.join(a.build, "bin", "bench_floor")
-    for exe in (firl,) + ((floor,) if beside else ()):
+    for exe in (firl,) + ((floor,) if beside and beside[0] == "floor" else ()):
         if not os.access(exe, os.X_OK):
             raise SystemExit(f"agent_threads: no {exe}: build first (scripts/build.sh)")
 
-    rows = int(a.agents ** 0.5)
-    while a.agents % rows:
-        rows -= 1
     out = tempfile.mkdtemp(prefix="firl-agent-threads.")
     run = os.path.join(out, "run")
-    with open(os.path.join(out, "swarm.yaml"), "w") as f:
-        world = f", {a.world}" if a.world.strip() else ""
-        f.write(f"world: {{lattice_rows: {rows}, lattice_cols: {a.agents // rows}{world}}}\n"
-                f"episode: {{rounds: {a.rounds}, episodes: 100000}}\n"
-                "agent: {policy: random, export_deadline_ms: 5000}\n"
-                "coordinator: {discovery_timeout_s: 120, decision_deadline_ms: 10000}\n"
-                f"dds: {{export_scope: radio, scope_by: auto, profile: discovery-server, "
-                f"server: \"127.0.0.1:{12000 + a.domain}\", interfaces: [127.0.0.1]}}\n"
-                f"launch: {{mode: eval, agents: processes, out: {run}, max_restarts: 0, discovery_server: true}}\n")
-    env = dict(os.environ, FIRL_DOMAIN=str(a.domain))
-    log = open(os.path.join(out, "launch.log"), "w")
-    load = None  # bench_floor beside the swarm: its agents die with it (PR_SET_PDEATHSIG)
-    if beside:
-        load = subprocess.Popen([floor, "--agents", str(beside[0]), "--seconds", "600", "--repeats", "1",
-                                 "--touch", str(beside[1])], stdout=subprocess.DEVNULL,
-                                stderr=open(os.path.join(out, "beside.log"), "w"))
-        time.sleep(2)
-        if load.poll() is not None:
-            raise SystemExit(f"agent_threads: bench_floor exited ({load.returncode}); see {out}/beside.log")
-    launch = subprocess.Popen([firl, "launch", os.path.join(out, "swarm.yaml")], env=env, stdout=log,
-                              stderr=subprocess.STDOUT)
-    started = set()  # every process seen under the launch: killed by pid if the launch leaves them behind
+    swarm = Swarm(firl, out, "swarm", a.agents, a.rounds, a.world, a.domain)
+    other = None  # the second swarm of --beside swarm:K
+    load = None  # bench_floor of --beside K:KB
     try:
-        coord_log = os.path.join(run, "logs", "coordinator.log")
-        deadline = time.time() + 150
-        present = None
-        while present is None:
-            started.update(tree(launch.pid))
-            if launch.poll() is not None:
-                raise SystemExit(f"agent_threads: firl launch exited ({launch.returncode}); see {out}/launch.log")
-            if time.time() > deadline:
-                raise SystemExit(f"agent_threads: the agents were not all present after 150 s; see {coord_log}")
-            try:
-                with open(coord_log) as f:
-                    m = re.search(r"present after ([0-9.]+)", f.read())
-                    present = float(m.group(1)) if m else None
-            except OSError:
-                pass
-            time.sleep(0.5)
+        if beside and beside[0] == "floor":
+            load = subprocess.Popen([floor, "--agents", str(beside[1]), "--seconds", "600", "--repeats", "1",
+                                     "--touch", str(beside[2])], stdout=subprocess.DEVNULL,
+                                    stderr=subprocess.STDOUT)
+            time.sleep(2)
+            if load.poll() is not None:
+                raise SystemExit(f"agent_threads: bench_floor exited ({load.returncode})")
+        elif beside:
+            other = Swarm(firl, out, "beside", beside[1], a.rounds, "", a.domain + 1)
+            other.start()
+            other.wait_present()
+        swarm.start()
+        present = swarm.wait_present()
         print(f"machine: {os.cpu_count()} cores; N = {a.agents} agents through the discovery server, "
               f"episodes of {a.rounds} rounds; all present after {present:.2f} s", file=sys.stderr)
         time.sleep(a.settle)
-        procs = tree(launch.pid)
-        started.update(procs)
-        agents = [p for p in procs if comm(p).startswith("firl-agent")]
-        if len(agents) != a.agents:
-            raise SystemExit(f"agent_threads: found {len(agents)} agent processes under the launch, not {a.agents}")
+        agents = swarm.agents()
         steps = os.path.join(run, "steps.csv")
         # Each end's sample takes a while with hundreds of threads: the rounds are counted and
         # the clock read on the same side of it at both ends.
         r0, t0, s0 = lines(steps), time.time(), sample(agents)
         time.sleep(a.seconds)
         r1, t1, s1 = lines(steps), time.time(), sample(agents)
+        if load is not None and load.poll() is not None:
+            raise SystemExit(f"agent_threads: bench_floor ended ({load.returncode}) before the window did")
+        if other is not None and other.launch.poll() is not None:
+            raise SystemExit(f"agent_threads: the second swarm ended before the window did; see {other.log_path}")
     finally:
-        if load is not None:
-            kids = set(tree(load.pid)) - {load.pid}
+        if load is not None:  # its agents first, by pid, then itself
+            kids = [p for p in tree(load.pid) if p != load.pid]
+            for p in kids:
+                try:
+                    if comm(p) == "bench_floor":
+                        os.kill(p, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
             load.kill()
             load.wait()
-            for _ in range(100):  # its agents die by their death signal: wait them out
-                if not any(os.path.exists(f"/proc/{p}") and comm(p) == "bench_floor" for p in kids):
-                    break
-                time.sleep(0.05)
-        if launch.poll() is None:
-            launch.send_signal(signal.SIGINT)  # firl launch stops its processes
-            try:
-                launch.wait(timeout=60)
-            except subprocess.TimeoutExpired:
-                started.update(tree(launch.pid))
-                launch.kill()
-                launch.wait()
-        for p in started - {launch.pid}:  # any left (the launch died, or was killed): by pid
-            try:
-                if comm(p).startswith(("firl", "fast-discovery")):
-                    os.kill(p, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-        log.close()
+        swarm.stop()
+        if other is not None:
+            other.stop()
 
     heard = []
     for name in os.listdir(os.path.join(run, "logs")):
@@ -244,8 +297,12 @@ def main():
     print(f"N = {n_run}: {rate:.1f} rounds/s in the running window ({rounds} rounds in {t1 - t0:.1f} s); "
           f"exports heard per agent and round, median over agents: "
           f"{statistics.median(heard) if heard else float('nan'):.2f}")
-    if beside:
-        print(f"beside the swarm: {beside[0]} bench_floor agent processes walking {beside[1]} KB per datagram")
+    if beside and beside[0] == "floor":
+        print(f"beside the swarm: {beside[1]} bench_floor agent processes (and their coordinator), "
+              f"each walking {beside[2]} KB per datagram")
+    elif beside:
+        print(f"beside the swarm: a second swarm of {beside[1]} agent processes (the default lattice, "
+              f"its own domain and discovery server)")
     fmt = "{:<8} {:>12} {:>14} {:>12} {:>14} {:>16}"
     print(fmt.format("thread", "ms/agent-s", "wakes/agent-s", "ms/round", "wakes/round", "preempted/agent-s"))
     tot = [0.0, 0.0]

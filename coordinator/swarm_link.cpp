@@ -218,7 +218,9 @@ std::vector<std::optional<Export>> InProcessSwarmLink::exports(uint32_t, uint32_
 
 InProcessSwarmLink::InProcessSwarmLink(const config::Config& cfg)
     : swarm_(cfg.world.num_agents(), cfg.agent, cfg.world, cfg.feature_set(),
-             [&cfg](uint32_t id) { return make_policy(cfg, id); }) {}
+             [&cfg](uint32_t id) { return make_policy(cfg, id); }) {
+  swarm_.set_audiences_named(true);  // the coordinator names each perception's (scope_exports)
+}
 
 void InProcessSwarmLink::start_episode(const Control& c) { swarm_.start_episode(c.episode, c.seed, c.epsilon); }
 

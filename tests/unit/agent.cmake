@@ -5,7 +5,7 @@ firl_unit_test(test_field
   LIBS firl_agent)
 firl_unit_test(test_agent_core
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_agent_core.cpp
-  LIBS firl_agent firl_policy)
+  LIBS firl_agent firl_policy firl_world firl_config)
 firl_unit_test(test_resend_schedule
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_resend_schedule.cpp
   LIBS firl_agent)

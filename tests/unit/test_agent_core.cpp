@@ -2,13 +2,17 @@
 // synchronous mode, the policies, ε-greedy determinism and the learned policy's argmax.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "agent/agent_core.hpp"
 #include "agent/exchange.hpp"
 #include "agent/field_following.hpp"
 #include "agent/firl_program.hpp"
 #include "agent/learned_policy.hpp"
+#include "coordinator/neighbourhood.hpp"
+#include "coordinator/world.hpp"
 #include "policy/qnet_eigen.hpp"
 
 namespace firl::agent {
@@ -135,6 +139,79 @@ TEST(InProcessDelivery, ExportsReachTheirAudienceOnly) {
   // Unknown ids and the sender itself in an audience are skipped.
   const std::vector<Export> odd = rounds({0, 7, 1});
   EXPECT_DOUBLE_EQ(odd[1].distance, 100.0);
+  // The table of an agent left out holds nothing of the sender, and nothing was rejected.
+  InProcessSwarm swarm = field_following_swarm(3);
+  swarm.start_episode(0, 1, 0.0f);
+  std::vector<Perception> p = perceive(pos, zeta, 1, 150);
+  p[0].audience = {1};
+  swarm.step(p);
+  EXPECT_NE(swarm.agents()[1].table().find(0), nullptr);
+  EXPECT_EQ(swarm.agents()[2].table().find(0), nullptr);
+  EXPECT_NE(swarm.agents()[2].table().find(1), nullptr);
+  for (const AgentCore& a : swarm.agents()) EXPECT_EQ(a.rejected().total(), 0u) << a.id();
+  // With audiences named, an empty one reaches nobody.
+  InProcessSwarm named = field_following_swarm(3);
+  named.set_audiences_named(true);
+  named.start_episode(0, 1, 0.0f);
+  p[0].audience = {};
+  p[1].audience = {0, 2};
+  p[2].audience = {1};
+  named.step(p);
+  EXPECT_EQ(named.agents()[1].table().find(0), nullptr);
+  EXPECT_EQ(named.agents()[2].table().find(0), nullptr);
+  EXPECT_NE(named.agents()[0].table().find(1), nullptr);
+  EXPECT_NE(named.agents()[1].table().find(2), nullptr);
+  EXPECT_EQ(named.agents()[0].table().find(2), nullptr);
+}
+
+// In a moving world, exports delivered to the audiences the coordinator names
+// (config::export_audience) give the rounds a broadcast gives, as neighbourhoods change.
+TEST(InProcessDelivery, AudiencesGiveTheBroadcastsRoundsInAMovingWorld) {
+  config::Config cfg;
+  cfg.world.speeds = {0.0, 40.0, 80.0};  // fast: neighbours come and go every few rounds
+  const world::Model model(cfg.world);
+  const uint32_t n = model.num_agents();
+  world::State state = world::reset(model, 7, 0);
+  auto swarm = [&] {
+    InProcessSwarm s(n, cfg.agent, cfg.world, config::FeatureSet::kFirl,
+                     [](uint32_t) { return std::make_unique<FieldFollowingPolicy>(); });
+    s.start_episode(0, 7, 0.0f);
+    return s;
+  };
+  InProcessSwarm scoped = swarm(), broadcast = swarm();
+  scoped.set_audiences_named(true);  // as the coordinator's in-process link
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<int> pick(0, static_cast<int>(model.num_actions()) - 1);
+  world::Neighbours before;
+  int new_neighbours = 0;
+  for (uint32_t r = 0; r < 150; ++r) {
+    const world::Neighbours nbrs = world::neighbours(model, state);
+    std::vector<Perception> all(n);
+    for (uint32_t i = 0; i < n; ++i) {
+      all[i] = world::perceive(model, state, nbrs, i);
+      all[i].round = r;
+      if (!before.empty())
+        for (uint32_t u : nbrs[i])
+          new_neighbours += std::find(before[i].begin(), before[i].end(), u) == before[i].end();
+    }
+    before = nbrs;
+    std::vector<Perception> named = all;
+    const auto audience = world::radius_neighbours(state.positions, config::export_audience(cfg));
+    for (uint32_t i = 0; i < n; ++i) named[i].audience = audience[i];
+    const std::vector<Decision> ds = scoped.step(named), db = broadcast.step(all);
+    for (uint32_t i = 0; i < n; ++i) {
+      const Export &a = scoped.exports()[i], &b = broadcast.exports()[i];
+      ASSERT_EQ(a.source, b.source) << "round " << r << ", agent " << i;
+      ASSERT_EQ(a.distance, b.distance) << "round " << r << ", agent " << i;
+      ASSERT_EQ(a.features, b.features) << "round " << r << ", agent " << i;
+      ASSERT_EQ(ds[i].action, db[i].action) << "round " << r << ", agent " << i;
+      ASSERT_EQ(ds[i].q_values, db[i].q_values) << "round " << r << ", agent " << i;
+    }
+    std::vector<uint16_t> actions(n);
+    for (uint16_t& a : actions) a = static_cast<uint16_t>(pick(rng));
+    world::step(model, state, actions);
+  }
+  EXPECT_GT(new_neighbours, 50);  // the rounds did meet new neighbours
 }
 
 TEST(FirlProgram, NoFieldFeatures) {
