@@ -278,6 +278,10 @@ def main():
                     pass
             load.kill()
             load.wait()
+            for _ in range(100):  # until they are gone (reaped), so that a next run starts clean
+                if not any(os.path.exists(f"/proc/{p}") and comm(p) == "bench_floor" for p in kids):
+                    break
+                time.sleep(0.05)
         swarm.stop()
         if other is not None:
             other.stop()
