@@ -72,12 +72,9 @@ std::vector<Decision> InProcessSwarm::step(const std::vector<Perception>& percep
   }
 
   // Delivery (kept for the next round): each export to its audience, or to every other agent
-  // when it names none and audiences are not named.
-  // Senders in ascending id, the order of InMemoryExchange::collect.
-  std::vector<size_t> by_sender(agents_.size());
-  for (size_t i = 0; i < by_sender.size(); ++i) by_sender[i] = i;
-  std::sort(by_sender.begin(), by_sender.end(), [&](size_t a, size_t b) { return ids_[a] < ids_[b]; });
-  for (size_t j : by_sender) {
+  // when it names none and audiences are not named. An export touches only its sender's entry
+  // of each table, so the order of senders does not matter.
+  for (size_t j = 0; j < exports_.size(); ++j) {
     const Export& e = exports_[j];
     const std::vector<uint32_t>& audience = perceptions[j].audience;
     if (audience.empty() && !audiences_named_) {

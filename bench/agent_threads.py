@@ -235,8 +235,8 @@ def main():
             raise SystemExit(f"agent_threads: no {exe}: build first (scripts/build.sh)")
 
     out = tempfile.mkdtemp(prefix="firl-agent-threads.")
-    run = os.path.join(out, "run")
     swarm = Swarm(firl, out, "swarm", a.agents, a.rounds, a.world, a.domain)
+    run = swarm.run
     other = None  # the second swarm of --beside swarm:K
     load = None  # bench_floor of --beside K:KB
     try:

@@ -103,24 +103,19 @@ struct CoordinatorApp::Impl {
   agent::ResendSchedule round_pace;
   void scope_exports(std::vector<Perception>& perceptions) {
     if (perceptions.empty()) return;
-    if (inproc != nullptr) {
-      set_audience(perceptions);
-      return;
+    const bool radio = inproc == nullptr && cfg.dds.export_scope == config::ExportScope::kRadio;
+    if (inproc == nullptr && !radio) return;
+    std::vector<Vec2> at(perceptions.size());
+    for (size_t i = 0; i < at.size(); ++i) at[i] = perceptions[i].position;
+    if (radio) {
+      round_pace.round_started(perceptions[0].episode, perceptions[0].round,
+                               std::chrono::duration<double, std::milli>(Clock::now().time_since_epoch()).count());
+      const double round_ms = round_pace.median_ms();
+      auto reach = world::radius_neighbours(at, config::export_reach(cfg, round_ms));
+      for (size_t i = 0; i < at.size(); ++i) perceptions[i].nearby = std::move(reach[i]);
+      if (!cfg.dds.filter_exports) return;  // no agent names recipients then
     }
-    if (cfg.dds.export_scope != config::ExportScope::kRadio) return;
-    round_pace.round_started(perceptions[0].episode, perceptions[0].round,
-                             std::chrono::duration<double, std::milli>(Clock::now().time_since_epoch()).count());
-    const double round_ms = round_pace.median_ms();
-    std::vector<Vec2> at(perceptions.size());
-    for (size_t i = 0; i < at.size(); ++i) at[i] = perceptions[i].position;
-    auto reach = world::radius_neighbours(at, config::export_reach(cfg, round_ms));
-    for (size_t i = 0; i < at.size(); ++i) perceptions[i].nearby = std::move(reach[i]);
-    if (cfg.dds.filter_exports) set_audience(perceptions);  // else no agent names recipients
-  }
-  // Each perception's audience: who may sense its agent next round (config::export_audience).
-  void set_audience(std::vector<Perception>& perceptions) const {
-    std::vector<Vec2> at(perceptions.size());
-    for (size_t i = 0; i < at.size(); ++i) at[i] = perceptions[i].position;
+    // Each perception's audience: who may sense its agent next round (config::export_audience).
     auto audience = world::radius_neighbours(at, config::export_audience(cfg));
     for (size_t i = 0; i < at.size(); ++i) perceptions[i].audience = std::move(audience[i]);
   }
