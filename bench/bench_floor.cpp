@@ -11,9 +11,14 @@
 // ratio to the first N's.
 // With --touch KB every agent also walks KB of its own memory (one write per cache line) for each
 // datagram it takes: a stand-in for a middleware's per-message working set, to see what the
-// machine's caches charge when N processes take turns on its cores.
+// machine's caches charge when N processes take turns on its cores. --stride B writes once per B
+// bytes instead (a multiple of 64): --touch 2048 --stride 4096 writes the 512 lines of --touch 32
+// on 512 pages instead of 8, to tell a cost per cache line from one per page (TLB, page tables).
+// --chase visits those lines in a random cycle, each read giving the next line's place (a chain
+// of dependent loads, as a middleware's lists, maps and pointers are), which the hardware cannot
+// prefetch as it does the sequential walk's.
 // Usage: bench_floor [--agents 25,50,100,200] [--neighbours K] [--seconds S] [--repeats R]
-//                    [--bytes PERCEPTION,EXPORT,DECISION] [--touch KB]
+//                    [--bytes PERCEPTION,EXPORT,DECISION] [--touch KB] [--stride B] [--chase]
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
@@ -26,6 +31,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <random>
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
@@ -60,12 +66,44 @@ struct Options {
   // firl's messages on the wire, roughly (idl/firl.idl with a neighbourhood of 7, and RTPS's headers).
   std::size_t perception_bytes = 360, export_bytes = 200, decision_bytes = 160;
   std::size_t touch_bytes = 0;  // memory an agent walks per datagram it takes
+  std::size_t touch_stride = 64;  // one write per this many bytes of it
+  bool chase = false;              // in a random cycle of dependent loads, not in address order
 };
 
-// One write per cache line of `bytes` of `mem`; volatile, so the walk is not optimised away.
-void touch(volatile uint8_t* mem, std::size_t bytes) {
-  for (std::size_t i = 0; i < bytes; i += 64) mem[i] = static_cast<uint8_t>(mem[i] + 1);
-}
+// An agent's working set: `bytes` of its own memory, walked once per datagram with one write per
+// `stride` bytes, in address order or (chase) in a random cycle whose every line holds the place
+// of the next. Volatile, so the walk is not optimised away.
+class WorkingSet {
+ public:
+  WorkingSet(std::size_t bytes, std::size_t stride, bool chase, uint32_t seed)
+      : mem_(std::max<std::size_t>(bytes, stride)), stride_(stride), lines_(bytes / stride), chase_(chase) {
+    if (!chase_ || lines_ == 0) return;
+    // Sattolo's shuffle: one cycle through every line.
+    std::vector<uint64_t> next(lines_);
+    for (std::size_t i = 0; i < lines_; ++i) next[i] = i;
+    std::mt19937_64 rng(seed);
+    for (std::size_t i = lines_ - 1; i > 0; --i) std::swap(next[i], next[std::uniform_int_distribution<std::size_t>(0, i - 1)(rng)]);
+    for (std::size_t i = 0; i < lines_; ++i) std::memcpy(&mem_[i * stride_], &next[i], sizeof(uint64_t));
+  }
+  void walk() {
+    volatile uint8_t* m = mem_.data();
+    if (!chase_) {
+      for (std::size_t i = 0; i < lines_; ++i) m[i * stride_] = static_cast<uint8_t>(m[i * stride_] + 1);
+      return;
+    }
+    uint64_t at = 0;
+    for (std::size_t i = 0; i < lines_; ++i) {
+      volatile uint8_t* line = m + at * stride_;
+      line[8] = static_cast<uint8_t>(line[8] + 1);
+      at = *reinterpret_cast<volatile uint64_t*>(line);
+    }
+  }
+
+ private:
+  std::vector<uint8_t> mem_;
+  std::size_t stride_, lines_;
+  bool chase_;
+};
 
 [[noreturn]] void fail(const std::string& what) { throw std::runtime_error(what); }
 
@@ -118,7 +156,7 @@ void send_to(int fd, const sockaddr_in& to, std::vector<char>& buf, const Header
 [[noreturn]] void agent_main(uint32_t id, const Endpoint& self, const sockaddr_in& coordinator,
                              const std::vector<sockaddr_in>& successors, const Options& opt, Usage* out) {
   std::vector<char> in(64 * 1024), exp(opt.export_bytes), dec(opt.decision_bytes);
-  std::vector<uint8_t> working(std::max<std::size_t>(opt.touch_bytes, 1));
+  WorkingSet working(opt.touch_bytes, opt.touch_stride, opt.chase, id + 1);
   uint32_t round = 0, pending[2] = {0, 0};
   bool perceived = false;
   Usage start;
@@ -131,7 +169,7 @@ void send_to(int fd, const sockaddr_in& to, std::vector<char>& buf, const Header
     }
     Header h;
     std::memcpy(&h, in.data(), sizeof h);
-    touch(working.data(), opt.touch_bytes);
+    working.walk();
     if (h.kind == kPerception) {
       if (h.flag == kStop) {
         const Usage end = self_usage();
@@ -283,8 +321,12 @@ Options parse(int argc, char** argv) {
     if (a == "--help" || a == "-h") {
       std::printf(
           "usage: bench_floor [--agents 25,50,100,200] [--neighbours K] [--seconds S] [--repeats R]\n"
-          "                   [--bytes PERCEPTION,EXPORT,DECISION] [--touch KB]\n");
+          "                   [--bytes PERCEPTION,EXPORT,DECISION] [--touch KB] [--stride B] [--chase]\n");
       std::exit(0);
+    }
+    if (a == "--chase") {
+      o.chase = true;
+      continue;
     }
     if (i + 1 >= argc) fail("missing value after " + a);
     const std::string v = argv[++i];
@@ -308,6 +350,9 @@ Options parse(int argc, char** argv) {
       o.decision_bytes = static_cast<std::size_t>(parse_int(a, parts[2], sizeof(Header), 60000));
     } else if (a == "--touch") {
       o.touch_bytes = static_cast<std::size_t>(parse_int(a, v, 0, 64 * 1024)) * 1024;
+    } else if (a == "--stride") {
+      o.touch_stride = static_cast<std::size_t>(parse_int(a, v, 64, 1 << 20));
+      if (o.touch_stride % 64 != 0) fail("--stride: '" + v + "' is not a multiple of 64");
     } else {
       fail("unknown option " + a);
     }
@@ -322,10 +367,10 @@ int main(int argc, char** argv) {
     const Options opt = parse(argc, argv);
     const long cores = ::sysconf(_SC_NPROCESSORS_ONLN);
     std::printf("machine: %ld cores; UDP on 127.0.0.1, one process per agent, %d exports (at most N - 1) out and in per agent and round, "
-                "datagrams of %zu/%zu/%zu bytes, %zu KB walked per datagram taken; %.1f s per run, medians of %d runs "
+                "datagrams of %zu/%zu/%zu bytes, %zu KB walked per datagram taken (a write per %zu bytes%s); %.1f s per run, medians of %d runs "
                 "interleaved across N\n",
                 cores, opt.neighbours, opt.perception_bytes, opt.export_bytes, opt.decision_bytes,
-                opt.touch_bytes / 1024, opt.seconds, opt.repeats);
+                opt.touch_bytes / 1024, opt.touch_stride, opt.chase ? ", in a random chain" : "", opt.seconds, opt.repeats);
     std::fflush(stdout);  // the header before stderr's progress lines
     std::vector<std::vector<Result>> runs(opt.agents.size());
     for (int rep = 0; rep < opt.repeats; ++rep) {
