@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "dds/participant.hpp"
+#include "dds/reader_entity.hpp"
 #include "dds/recipient_filter.hpp"
 #include "dds/topics.hpp"
 
@@ -273,7 +274,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
           throw DdsError("cannot create the recipient filter of agent " + expression + " on topic " + name);
         description = filtered_;
       }
-      reader_ = subscriber_->create_datareader(description, qos, this, fdds::StatusMask::all());
+      reader_ = create_reader_with_shared_id(subscriber_, description, qos, this, name);
       if (reader_ == nullptr) throw DdsError(detail::qos_error("reader", Traits::kName));
     } catch (...) {  // nothing of it stays in the participant
       FilterGate::OwnCalls own;
@@ -325,6 +326,8 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   }
   int matched() const { return counters_.matched.load(); }
   const EndpointCounters& counters() const { return counters_; }
+  // Its RTPS GUID (the entity id: dds/reader_entity.hpp).
+  eprosima::fastrtps::rtps::GUID_t guid() const { return reader_->guid(); }
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     typename Traits::Wire wire;

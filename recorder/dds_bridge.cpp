@@ -5,6 +5,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/rtps/common/SerializedPayload.h>
 
+#include "dds/reader_entity.hpp"
 #include "dds/recipient_filter.hpp"
 #include "dds/topics.hpp"
 
@@ -93,7 +94,8 @@ RawReader::RawReader(firl::dds::Participant& p, const TopicType& type, const std
   // Over the transports, not data-sharing: a data-sharing reader loses what it had not taken
   // before the writer's pool came round again (idl/profiles), and a recorder must not.
   qos.data_sharing().off();
-  reader_ = subscriber_->create_datareader(topic, qos, this, fdds::StatusMask::all());
+  reader_ = firl::dds::create_reader_with_shared_id(subscriber_, topic, qos, this,
+                                                    topic_name.empty() ? type.topic : topic_name);
   if (reader_ == nullptr) throw firl::dds::DdsError("cannot create DDS reader for topic " + type.topic);
 }
 

@@ -178,3 +178,43 @@ TEST(DdsFilter, ReadersComeAndGoWhileTheWriterWrites) {
   EXPECT_GT(cycles, 20);
   EXPECT_EQ(fdds::FilterGate::expired(), expired) << "a gate wait gave up";
 }
+
+// Every reader of an agent's export topic takes one entity id, in whatever participant
+// (dds/reader_entity.hpp), so that the writer names it in its samples and a receiving participant
+// hands each to that reader alone. A reader made while the id is taken in its participant (made
+// again before the old one goes) takes one of Fast DDS's numbering and hears the same samples.
+TEST(DdsFilter, ReadersOfAnAgentsExportsShareOneEntityId) {
+  as_separate_processes();
+  config::DdsConfig cfg;
+  cfg.profile = config::Profile::kLocal;
+  fdds::Participant w(cfg, "ids-writer", "", false), a(cfg, "ids-a", "", false), b(cfg, "ids-b", "", false);
+  auto reader = [&](fdds::Participant& p, uint32_t me) {
+    return std::make_unique<fdds::Reader<Export>>(p, nullptr, nullptr, 100, "", fdds::agent_topic<Export>(9),
+                                                  fdds::Delivery::kTransport, me);
+  };
+  auto one = reader(a, 1), two = reader(b, 2);
+  const eprosima::fastrtps::rtps::EntityId_t shared = one->guid().entityId;
+  // 16384 + 9 in the id's three bytes, then a keyless user reader's kind (0x04).
+  EXPECT_EQ(shared.value[0], 0x00);
+  EXPECT_EQ(shared.value[1], 0x40);
+  EXPECT_EQ(shared.value[2], 0x09);
+  EXPECT_EQ(shared.value[3], 0x04);
+  EXPECT_EQ(two->guid().entityId, shared);
+  EXPECT_NE(one->guid().guidPrefix, two->guid().guidPrefix);
+  auto again = reader(a, 1);  // the id is taken in `a`
+  EXPECT_NE(again->guid().entityId, shared);
+  fdds::Reader<Perception> other(a, nullptr, nullptr, 100, "", fdds::agent_topic<Perception>(9));
+  EXPECT_NE(other.guid().entityId, shared);
+
+  fdds::Writer<Export> writer(w, "", fdds::agent_topic<Export>(9), fdds::Delivery::kTransport);
+  ASSERT_TRUE(eventually([&] { return writer.matched() == 3; }, std::chrono::seconds(15))) << writer.matched();
+  ASSERT_TRUE(eventually([&] { return one->matched() == 1 && two->matched() == 1 && again->matched() == 1; },
+                         std::chrono::seconds(15)));
+  for (uint32_t round = 0; round < 4; ++round) ASSERT_TRUE(writer.write(addressed(round, {1, 2})));
+  ASSERT_TRUE(eventually([&] { return one->pending() == 4 && two->pending() == 4 && again->pending() == 4; },
+                         std::chrono::seconds(10)))
+      << one->pending() << " " << two->pending() << " " << again->pending();
+  EXPECT_EQ(rounds(*one), (std::vector<uint32_t>{0, 1, 2, 3}));
+  EXPECT_EQ(rounds(*two), (std::vector<uint32_t>{0, 1, 2, 3}));
+  EXPECT_EQ(rounds(*again), (std::vector<uint32_t>{0, 1, 2, 3}));
+}

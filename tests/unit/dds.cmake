@@ -10,3 +10,5 @@ firl_unit_test(test_recipient_filter SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_reci
 firl_unit_test(test_thread_id SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_thread_id.cpp LIBS firl_dds)
 # dds::Signal's two wake-ups, the one with a deadline other threads move (no DDS traffic).
 firl_unit_test(test_signal SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_signal.cpp LIBS firl_dds)
+# Which topics' readers share one RTPS entity id (dds/reader_entity.hpp; no DDS traffic).
+firl_unit_test(test_reader_entity SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_reader_entity.cpp LIBS firl_dds)

@@ -1,0 +1,51 @@
+#include "dds/reader_entity.hpp"
+
+#include <fastdds/dds/core/status/StatusMask.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+
+#include <cstdlib>
+#include <cstring>
+
+namespace firl::dds {
+
+bool shared_reader_ids_on() {
+  static const bool on = [] {
+    const char* v = std::getenv("FIRL_SHARED_READER_IDS");
+    return v == nullptr || std::strcmp(v, "0") != 0;
+  }();
+  return on;
+}
+
+std::optional<int16_t> shared_reader_entity_id(const std::string& topic) {
+  static const std::string kPrefix = "firl/export/";
+  if (topic.size() <= kPrefix.size() || topic.compare(0, kPrefix.size(), kPrefix) != 0) return std::nullopt;
+  const std::string digits = topic.substr(kPrefix.size());
+  if (digits.size() > 5 || (digits.size() > 1 && digits[0] == '0')) return std::nullopt;
+  uint32_t id = 0;
+  for (char c : digits) {
+    if (c < '0' || c > '9') return std::nullopt;
+    id = id * 10 + static_cast<uint32_t>(c - '0');
+  }
+  if (id >= kSharedReaderIds) return std::nullopt;
+  return static_cast<int16_t>(kSharedReaderBase + static_cast<int>(id));
+}
+
+eprosima::fastdds::dds::DataReader* create_reader_with_shared_id(eprosima::fastdds::dds::Subscriber* subscriber,
+                                                                 eprosima::fastdds::dds::TopicDescription* topic,
+                                                                 eprosima::fastdds::dds::DataReaderQos qos,
+                                                                 eprosima::fastdds::dds::DataReaderListener* listener,
+                                                                 const std::string& topic_name) {
+  namespace fdds = eprosima::fastdds::dds;
+  if (const std::optional<int16_t> shared = shared_reader_ids_on() ? shared_reader_entity_id(topic_name) : std::nullopt) {
+    qos.endpoint().entity_id = *shared;
+    if (fdds::DataReader* r = subscriber->create_datareader(topic, qos, listener, fdds::StatusMask::all())) return r;
+  }
+  qos.endpoint().entity_id = -1;  // Fast DDS's numbering: each try takes the next id
+  for (int attempt = 0; attempt < 3; ++attempt)
+    if (fdds::DataReader* r = subscriber->create_datareader(topic, qos, listener, fdds::StatusMask::all())) return r;
+  return nullptr;
+}
+
+}  // namespace firl::dds
