@@ -7,6 +7,7 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <vector>
 
 namespace firl::dds {
 
@@ -32,13 +33,29 @@ std::optional<int16_t> shared_reader_entity_id(const std::string& topic) {
   return static_cast<int16_t>(kSharedReaderBase + static_cast<int>(id));
 }
 
+namespace {
+// A reader of `subscriber` holds entity id `id` already (one of the topic being made again): Fast
+// DDS would refuse another, and log an error saying so.
+bool taken_in(eprosima::fastdds::dds::Subscriber* subscriber, int16_t id) {
+  std::vector<eprosima::fastdds::dds::DataReader*> readers;
+  if (subscriber->get_datareaders(readers) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) return false;
+  const auto n = static_cast<uint32_t>(id);
+  for (const eprosima::fastdds::dds::DataReader* r : readers) {
+    const auto& e = r->guid().entityId.value;
+    if (e[0] == static_cast<uint8_t>(n >> 16) && e[1] == static_cast<uint8_t>(n >> 8) && e[2] == static_cast<uint8_t>(n)) return true;
+  }
+  return false;
+}
+}  // namespace
+
 eprosima::fastdds::dds::DataReader* create_reader_with_shared_id(eprosima::fastdds::dds::Subscriber* subscriber,
                                                                  eprosima::fastdds::dds::TopicDescription* topic,
                                                                  eprosima::fastdds::dds::DataReaderQos qos,
                                                                  eprosima::fastdds::dds::DataReaderListener* listener,
                                                                  const std::string& topic_name) {
   namespace fdds = eprosima::fastdds::dds;
-  if (const std::optional<int16_t> shared = shared_reader_ids_on() ? shared_reader_entity_id(topic_name) : std::nullopt) {
+  const std::optional<int16_t> shared = shared_reader_ids_on() ? shared_reader_entity_id(topic_name) : std::nullopt;
+  if (shared && !taken_in(subscriber, *shared)) {
     qos.endpoint().entity_id = *shared;
     if (fdds::DataReader* r = subscriber->create_datareader(topic, qos, listener, fdds::StatusMask::all())) return r;
   }

@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include <fastdds/dds/log/Log.hpp>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include <atomic>
@@ -179,12 +180,22 @@ TEST(DdsFilter, ReadersComeAndGoWhileTheWriterWrites) {
   EXPECT_EQ(fdds::FilterGate::expired(), expired) << "a gate wait gave up";
 }
 
+// Counts Fast DDS's error log entries (it logs from a thread of its own: Log::Flush() first).
+struct ErrorCount : eprosima::fastdds::dds::LogConsumer {
+  static inline std::atomic<int> errors{0};
+  void Consume(const eprosima::fastdds::dds::Log::Entry& e) override {
+    if (e.kind == eprosima::fastdds::dds::Log::Kind::Error) ++errors;
+  }
+};
+
 // Every reader of an agent's export topic takes one entity id, in whatever participant
 // (dds/reader_entity.hpp), so that the writer names it in its samples and a receiving participant
 // hands each to that reader alone. A reader made while the id is taken in its participant (made
-// again before the old one goes) takes one of Fast DDS's numbering and hears the same samples.
+// again before the old one goes) takes one of Fast DDS's numbering, without an error from Fast
+// DDS, and hears the same samples.
 TEST(DdsFilter, ReadersOfAnAgentsExportsShareOneEntityId) {
   as_separate_processes();
+  eprosima::fastdds::dds::Log::RegisterConsumer(std::make_unique<ErrorCount>());
   config::DdsConfig cfg;
   cfg.profile = config::Profile::kLocal;
   fdds::Participant w(cfg, "ids-writer", "", false), a(cfg, "ids-a", "", false), b(cfg, "ids-b", "", false);
@@ -203,6 +214,8 @@ TEST(DdsFilter, ReadersOfAnAgentsExportsShareOneEntityId) {
   EXPECT_NE(one->guid().guidPrefix, two->guid().guidPrefix);
   auto again = reader(a, 1);  // the id is taken in `a`
   EXPECT_NE(again->guid().entityId, shared);
+  eprosima::fastdds::dds::Log::Flush();
+  EXPECT_EQ(ErrorCount::errors.load(), 0) << "Fast DDS logged an error making the readers";
   fdds::Reader<Perception> other(a, nullptr, nullptr, 100, "", fdds::agent_topic<Perception>(9));
   EXPECT_NE(other.guid().entityId, shared);
 
