@@ -31,13 +31,13 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <random>
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -73,39 +73,49 @@ struct Options {
 // An agent's working set: `bytes` of its own memory, walked once per datagram with one write per
 // `stride` bytes, in address order or (chase) in a random cycle whose every line holds the place
 // of the next. Volatile, so the walk is not optimised away.
+[[noreturn]] void fail(const std::string& what) { throw std::runtime_error(what); }
+
 class WorkingSet {
  public:
+  // `bytes` a multiple of `stride`, `stride` of 64 (parse() checks both).
   WorkingSet(std::size_t bytes, std::size_t stride, bool chase, uint32_t seed)
-      : mem_(std::max<std::size_t>(bytes, stride)), stride_(stride), lines_(bytes / stride), chase_(chase) {
+      : step_(stride / sizeof(uint64_t)), lines_(bytes / stride), mem_(std::max<std::size_t>(lines_, 1) * step_),
+        chase_(chase) {
     if (!chase_ || lines_ == 0) return;
     // Sattolo's shuffle: one cycle through every line.
     std::vector<uint64_t> next(lines_);
     for (std::size_t i = 0; i < lines_; ++i) next[i] = i;
     std::mt19937_64 rng(seed);
     for (std::size_t i = lines_ - 1; i > 0; --i) std::swap(next[i], next[std::uniform_int_distribution<std::size_t>(0, i - 1)(rng)]);
-    for (std::size_t i = 0; i < lines_; ++i) std::memcpy(&mem_[i * stride_], &next[i], sizeof(uint64_t));
+    for (std::size_t i = 0; i < lines_; ++i) mem_[i * step_] = next[i];
+    // The chain must come back to its start after visiting every line once, not before.
+    std::size_t visited = 0;
+    uint64_t at = 0;
+    do {
+      at = mem_[at * step_];
+      ++visited;
+    } while (at != 0 && visited <= lines_);
+    if (visited != lines_) fail("--chase: the chain visits " + std::to_string(visited) + " of " + std::to_string(lines_) + " lines");
   }
   void walk() {
-    volatile uint8_t* m = mem_.data();
+    volatile uint64_t* m = mem_.data();
     if (!chase_) {
-      for (std::size_t i = 0; i < lines_; ++i) m[i * stride_] = static_cast<uint8_t>(m[i * stride_] + 1);
+      for (std::size_t i = 0; i < lines_; ++i) m[i * step_] = m[i * step_] + 1;
       return;
     }
     uint64_t at = 0;
     for (std::size_t i = 0; i < lines_; ++i) {
-      volatile uint8_t* line = m + at * stride_;
-      line[8] = static_cast<uint8_t>(line[8] + 1);
-      at = *reinterpret_cast<volatile uint64_t*>(line);
+      volatile uint64_t* line = m + at * step_;
+      line[1] = line[1] + 1;  // a write beside the link
+      at = line[0];
     }
   }
 
  private:
-  std::vector<uint8_t> mem_;
-  std::size_t stride_, lines_;
+  std::size_t step_, lines_;  // step_: a stride in uint64_t
+  std::vector<uint64_t> mem_;
   bool chase_;
 };
-
-[[noreturn]] void fail(const std::string& what) { throw std::runtime_error(what); }
 
 double cpu_seconds(const rusage& ru) {
   return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
@@ -357,6 +367,10 @@ Options parse(int argc, char** argv) {
       fail("unknown option " + a);
     }
   }
+  if (o.touch_bytes % o.touch_stride != 0)
+    fail("--touch: " + std::to_string(o.touch_bytes / 1024) + " KB is not a whole number of --stride " +
+         std::to_string(o.touch_stride) + " bytes");
+  if (o.chase && o.touch_bytes == 0) fail("--chase: give the memory to walk with --touch KB");
   return o;
 }
 
@@ -365,6 +379,7 @@ Options parse(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     const Options opt = parse(argc, argv);
+    WorkingSet(opt.touch_bytes, opt.touch_stride, opt.chase, 1);  // its checks, here rather than in each agent
     const long cores = ::sysconf(_SC_NPROCESSORS_ONLN);
     std::printf("machine: %ld cores; UDP on 127.0.0.1, one process per agent, %d exports (at most N - 1) out and in per agent and round, "
                 "datagrams of %zu/%zu/%zu bytes, %zu KB walked per datagram taken (a write per %zu bytes%s); %.1f s per run, medians of %d runs "

@@ -14,11 +14,21 @@
 //
 // Fast DDS's own ids count up from 1 per participant (24 bits), those given here are 16-bit
 // (RTPSEndpointQos::entity_id): after 16 384 endpoints made in one participant, a reader of Fast
-// DDS's numbering could meet one of these (writers cannot: their ids are of another kind). Both
-// directions are covered in create_reader_with_shared_id: a reader that cannot take its shared id
-// (taken: a reader made again before the old one goes, or such a meeting) takes one of Fast DDS's,
-// and one of Fast DDS's numbering that meets a taken id is made again with the next. A reader
-// outside firl's (another tool's) with an id of its own only makes the writer name no reader again.
+// DDS's numbering could meet one of these (writers cannot: their ids are of another kind).
+// create_reader_with_shared_id covers what it can: a reader whose shared id a reader of the same
+// subscriber holds (one made again before the old one goes; firl's readers of these topics are all
+// in their participant's default subscriber) takes one of Fast DDS's at once, one that Fast DDS
+// refuses the shared id takes one of Fast DDS's after an error in Fast DDS's log, and one of Fast
+// DDS's numbering that meets a held id is tried again with the next, three times in all.
+// What it costs:
+// - a reader with an id of Fast DDS's (made again while the old one lived, or another tool's)
+//   makes its writer name no reader again, for all of that writer's readers, until it goes;
+// - a reader deleted and made again later (a neighbour that left the scope and came back) comes
+//   back with the same GUID. Where discovery had not yet sent the deletion, Fast DDS replaces it
+//   by the new announcement, and the writer sees the reader updated, not matched anew: it keeps
+//   sending to it, without the transient-local copy of its newest export a new match gets. The
+//   agents' re-sends (agent/resend_schedule.hpp) and the export margin, which subscribes to an
+//   agent rounds before it can be heard, cover that copy's absence.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -45,9 +55,9 @@ std::optional<int16_t> shared_reader_entity_id(const std::string& topic);
 bool shared_reader_ids_on();
 
 // create_datareader with the shared entity id of `topic_name` when it has one (and
-// shared_reader_ids_on()), falling back to
-// Fast DDS's numbering when that id is taken in the participant; tries Fast DDS's numbering up
-// to three times (an id of its own can meet a taken shared one). nullptr when every try failed.
+// shared_reader_ids_on()), falling back to Fast DDS's numbering when a reader of `subscriber`
+// holds that id or Fast DDS refuses it; tries Fast DDS's numbering up to three times (an id of its
+// own can meet a held shared one). nullptr when every try failed.
 eprosima::fastdds::dds::DataReader* create_reader_with_shared_id(eprosima::fastdds::dds::Subscriber* subscriber,
                                                                  eprosima::fastdds::dds::TopicDescription* topic,
                                                                  eprosima::fastdds::dds::DataReaderQos qos,

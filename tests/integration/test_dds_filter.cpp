@@ -194,7 +194,9 @@ struct ErrorCount : eprosima::fastdds::dds::LogConsumer {
 // again before the old one goes) takes one of Fast DDS's numbering, without an error from Fast
 // DDS, and hears the same samples.
 TEST(DdsFilter, ReadersOfAnAgentsExportsShareOneEntityId) {
+  if (!fdds::shared_reader_ids_on()) GTEST_SKIP() << "FIRL_SHARED_READER_IDS=0";
   as_separate_processes();
+  eprosima::fastdds::dds::Log::Flush();  // earlier tests' entries, when the binary runs them all
   eprosima::fastdds::dds::Log::RegisterConsumer(std::make_unique<ErrorCount>());
   config::DdsConfig cfg;
   cfg.profile = config::Profile::kLocal;
