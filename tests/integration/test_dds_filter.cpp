@@ -232,4 +232,19 @@ TEST(DdsFilter, ReadersOfAnAgentsExportsShareOneEntityId) {
   EXPECT_EQ(rounds(*one), (std::vector<uint32_t>{0, 1, 2, 3}));
   EXPECT_EQ(rounds(*two), (std::vector<uint32_t>{0, 1, 2, 3}));
   EXPECT_EQ(rounds(*again), (std::vector<uint32_t>{0, 1, 2, 3}));
+
+  // Deleted and made again (a neighbour that left the scope and came back): the same GUID, and
+  // the writer's next samples reach it, whether discovery saw it go or only updated.
+  one.reset();
+  one = reader(a, 1);
+  EXPECT_EQ(one->guid().entityId, shared);
+  ASSERT_TRUE(eventually([&] { return one->matched() == 1 && writer.matched() == 3; }, std::chrono::seconds(15)))
+      << one->matched() << " " << writer.matched();
+  std::vector<uint32_t> got;
+  for (uint32_t round = 4; round < 40 && got.empty(); ++round) {  // until discovery has settled
+    ASSERT_TRUE(writer.write(addressed(round, {1})));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    got = rounds(*one);
+  }
+  EXPECT_FALSE(got.empty()) << "the reader made again heard nothing";
 }
