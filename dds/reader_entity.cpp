@@ -1,5 +1,7 @@
 #include "dds/reader_entity.hpp"
 
+#include "dds/topics.hpp"
+
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
@@ -20,7 +22,7 @@ bool shared_reader_ids_on() {
 }
 
 std::optional<int16_t> shared_reader_entity_id(const std::string& topic) {
-  static const std::string kPrefix = "firl/export/";
+  static const std::string kPrefix = std::string(TopicTraits<Export>::kName) + "/";  // agent_topic<Export>(id) less the id
   if (topic.size() <= kPrefix.size() || topic.compare(0, kPrefix.size(), kPrefix) != 0) return std::nullopt;
   const std::string digits = topic.substr(kPrefix.size());
   if (digits.size() > 5 || (digits.size() > 1 && digits[0] == '0')) return std::nullopt;
