@@ -228,6 +228,13 @@ def main():
                        f"--domain {a.domain}: a DDS domain id in [0, 232] (231 with --beside swarm:K, which takes the next)")):
         if bad:
             raise SystemExit(f"agent_threads: {what}")
+    # Fast DDS listens on 7400 + 250 x domain + 11 + 2 x participant id: a high domain has ports for
+    # too few participants on one host (dds/participant.hpp), which firl launch refuses.
+    for d, n in ((a.domain, a.agents + 1),) + (((a.domain + 1, beside[1] + 1),) if beside and beside[0] == "swarm" else ()):
+        fits = max(0, (65535 - (7400 + 250 * d + 11)) // 2 + 1)
+        if n > fits:
+            raise SystemExit(f"agent_threads: domain {d} has ports for {fits} participants on one host, "
+                             f"and the swarm makes {n}: use a lower --domain")
     firl = os.path.join(a.build, "bin", "firl")
     floor = os.path.join(a.build, "bin", "bench_floor")
     for exe in (firl,) + ((floor,) if beside and beside[0] == "floor" else ()):

@@ -44,7 +44,10 @@ case "${FIRL_BENCH_PROFILE:-local}" in
   both) PROFILES=(local discovery-server) ;; all) PROFILES=(local local-shm discovery-server) ;;
   *) echo "FIRL_BENCH_PROFILE: expected local, local-shm, discovery-server, both or all, got '${FIRL_BENCH_PROFILE}'" >&2; exit 2 ;;
 esac
-domain=$(( 212 + $$ % 10 ))  # 213-232 with the increments; tests use up to 211 (view browser)
+# Each run takes the next domain of 212-229, round the window (tests use up to 211, the view
+# browser's): a domain past 229 has too few ports for a few hundred agents on one host (230 holds
+# 313 participants, 231 188, 232 63: dds/participant.hpp), which firl launch refuses.
+domain_next=$(( $$ % 18 ))
 
 printf "machine: %s, %s cores, %s; policy %s, %s episodes x %s rounds per run\n" "$(uname -r)" "$(nproc)" \
   "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')" "$POLICY" "$EPISODES" "$ROUNDS"
@@ -56,11 +59,16 @@ median() {  # FORMAT: the median of the numbers on stdin (the lower one of an ev
   sort -g | awk -v f="$1" '{a[NR]=$1} END {if (NR) printf f, a[int((NR+1)/2)]; else print "-"}'
 }
 
+failure_reason() {  # DIR: firl's or the coordinator's first error (why the run failed), else the coordinator's last line
+  { grep -a -h -m1 "error:" "$1/launch.log" "$1/run/logs/coordinator.log" 2>/dev/null || tail -1 "$1/run/logs/coordinator.log" 2>/dev/null; } |
+    head -1 | sed 's/^firl[a-z-]*: error: //' | cut -c1-110
+}
+
 run_one() {  # n mode profile scope
   local n=$1 mode=$2 profile=$3 scope=$4
   local rows cols  # a square-ish lattice of exactly n agents
   rows=$(awk -v n="$n" 'BEGIN {r = int(sqrt(n)); while (n % r) r--; print r}'); cols=$(( n / rows ))
-  domain=$((domain + 1))
+  domain=$(( 212 + domain_next % 18 )); domain_next=$(( domain_next + 1 ))
   local dir="$OUT/n${n}_${mode}_${profile}_${scope}"; mkdir -p "$dir"
   local dds="export_scope: $scope, scope_by: $SCOPE_BY, profile: $profile${FIRL_BENCH_DDS:+, $FIRL_BENCH_DDS}"
   local server=""
@@ -85,7 +93,7 @@ YAML
   [[ $mode == processes ]] && label="$scope/${by:-$SCOPE_BY}"
   if [[ $ok == 0 || ! -s "$dir/run/episodes.csv" ]]; then
     printf "$FMT   failed: %s\n" "$n" "$mode" "$profile" "$label" "${disc:-none}" - - - - - - "$cpu" \
-      "$(tail -1 "$dir/run/logs/coordinator.log" 2>/dev/null | cut -c1-90)"
+      "$(failure_reason "$dir")"
     return
   fi
   local wall steady  # episodes.csv: wall_s is column 10; the first episode, then the median of the others

@@ -48,6 +48,25 @@ uint32_t effective_domain(const config::DdsConfig& cfg) {
 }
 
 namespace {
+// The RTPS default port mapping's constants (Fast DDS's PortParameters): the port base, the domain
+// gain, the participant gain and the largest offset, d3 (user unicast).
+constexpr uint32_t kPortBase = 7400, kDomainGain = 250, kParticipantGain = 2, kLargestOffset = 11;
+constexpr uint32_t kLastPort = 65535;
+}  // namespace
+
+uint32_t participants_per_host(uint32_t domain) {
+  const uint64_t first = kPortBase + uint64_t{kDomainGain} * domain + kLargestOffset;  // participant id 0's
+  return first > kLastPort ? 0 : static_cast<uint32_t>((kLastPort - first) / kParticipantGain + 1);
+}
+
+int largest_domain_for(uint32_t participants) {
+  if (participants == 0) participants = 1;
+  const uint64_t needed = kPortBase + kLargestOffset + uint64_t{kParticipantGain} * (participants - 1);
+  if (needed > kLastPort) return -1;
+  return static_cast<int>(std::min<uint64_t>((kLastPort - needed) / kDomainGain, 232));
+}
+
+namespace {
 bool readable(const std::string& p) { return !p.empty() && std::ifstream(p).good(); }
 
 // Directory of the running executable, for finding <prefix>/share/firl.

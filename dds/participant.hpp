@@ -33,6 +33,16 @@ class DdsError : public std::runtime_error {
 // Throws DdsError on a malformed FIRL_DOMAIN.
 uint32_t effective_domain(const config::DdsConfig& cfg);
 
+// How many participants one host can run in `domain`. Fast DDS gives each participant of a host
+// its own participant id and listens on 7400 + 250 x domain + 11 + 2 x id (the RTPS port mapping);
+// one whose port would pass 65535 is still made, but discovers no one and no one discovers it.
+// 29 063 in domain 0, 438 in 229, 188 in 231, 63 in 232 (a discovery server's own port, given in
+// dds.server, takes no id).
+uint32_t participants_per_host(uint32_t domain);
+
+// The largest domain in which one host can run `participants`, or -1 if none can.
+int largest_domain_for(uint32_t participants);
+
 // The XML profiles file: cfg.profiles_file, else $FIRL_PROFILES, else the installed copy, else the
 // source tree's idl/profiles/firl_profiles.xml. Throws DdsError if none exists.
 std::string profiles_path(const config::DdsConfig& cfg);

@@ -20,6 +20,7 @@
 #include <sstream>
 
 #include "config/config.hpp"
+#include "dds/participant.hpp"
 #include "dds/security.hpp"
 #include "launch/process.hpp"
 #include "launch/report.hpp"
@@ -229,7 +230,26 @@ void draw_pictures(const std::string& run_dir, uint32_t episode, const std::stri
     std::fprintf(stderr, "[firl] pictures of %s failed\n", run_dir.c_str());
 }
 
+// Every participant the swarm makes on this host needs a port of the domain's (a domain past 230
+// has too few for 200 agents, and the agents past its last port would wait for discovery in vain).
+void check_domain_ports(const config::Config& cfg, const launch::SwarmPlan& plan) {
+  const uint32_t domain = dds::effective_domain(cfg.dds);
+  const uint32_t agents = plan.agent_processes ? plan.num_agents : 0;
+  const uint32_t others = 1 + (plan.train ? 1 : 0) + (plan.record_file.empty() ? 0 : 1);
+  const uint32_t fits = dds::participants_per_host(domain);
+  if (agents + others <= fits) return;
+  const int largest = dds::largest_domain_for(agents + others);
+  throw std::runtime_error(
+      "DDS domain " + std::to_string(domain) + (std::getenv("FIRL_DOMAIN") ? " (FIRL_DOMAIN)" : " (dds.domain)") +
+      " has ports for " + std::to_string(fits) + " participants on one host (Fast DDS listens on 7400 + 250 x " +
+      "domain + 11 + 2 x participant id, up to 65535), and this swarm makes " + std::to_string(agents + others) +
+      " here (" + std::to_string(agents) + " agent processes, the coordinator" + (plan.train ? ", the learner" : "") +
+      (plan.record_file.empty() ? "" : ", the recorder") + "): those past the last port would discover no one. " +
+      (largest >= 0 ? "Use a domain of at most " + std::to_string(largest) + "." : "No domain has that many."));
+}
+
 int supervise(const config::Config& cfg, launch::SwarmPlan plan, Progress* progress) {
+  check_domain_ports(cfg, plan);
   check_identities(cfg, plan);
   launch::Supervisor sup(std::move(plan));
   g_supervisor = &sup;

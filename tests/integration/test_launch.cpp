@@ -302,6 +302,25 @@ TEST(Launch, DiscoveryServerWithoutItsProfileIsAnError) {
       << slurp(dir + "/firl.log");
 }
 
+// A swarm with more participants than its domain has ports on this host is refused before anything
+// starts (at domain 232, 70 agents left 8 of them deaf, waiting for discovery until the timeout).
+TEST(Launch, ASwarmPastItsDomainsPortsIsRefused) {
+  const std::string dir = run_dir("launch_domain_ports");
+  const std::string cfg = write_config(dir,
+                                       "world: {lattice_rows: 7, lattice_cols: 10}\n"
+                                       "episode: {rounds: 10, episodes: 1}\n"
+                                       "agent: {policy: random}\n"
+                                       "launch: {mode: eval, agents: processes, out: " + dir + "/run}\n");
+  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "232"}}, dir + "/firl.log");
+  ASSERT_TRUE(firl.wait(std::chrono::seconds(10)));
+  EXPECT_NE(firl.status(), 0);
+  const std::string log = slurp(dir + "/firl.log");
+  EXPECT_NE(log.find("DDS domain 232 (FIRL_DOMAIN) has ports for 63 participants on one host"), std::string::npos) << log;
+  EXPECT_NE(log.find("this swarm makes 71 here (70 agent processes, the coordinator)"), std::string::npos) << log;
+  EXPECT_NE(log.find("Use a domain of at most 231."), std::string::npos) << log;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/run/logs/coordinator.log")) << "a process was started";
+}
+
 TEST(Launch, BadCommandLinesNameTheArgument) {
   const std::string dir = run_dir("launch_cli");
   launch::Child a({bin("firl"), "train", "--episodes", "zero"}, {}, dir + "/a.log");

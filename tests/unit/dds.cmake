@@ -12,3 +12,5 @@ firl_unit_test(test_thread_id SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_thread_id.c
 firl_unit_test(test_signal SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_signal.cpp LIBS firl_dds)
 # Which topics' readers share one RTPS entity id (dds/reader_entity.hpp; no DDS traffic).
 firl_unit_test(test_reader_entity SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_reader_entity.cpp LIBS firl_dds)
+# How many participants one host can run in a domain, by its ports (dds/participant.hpp; no DDS traffic).
+firl_unit_test(test_domain_ports SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_domain_ports.cpp LIBS firl_dds)
