@@ -7,8 +7,14 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+
+#include <array>
 #include <cstdlib>
 #include <cstring>
+#include <map>
+#include <mutex>
+#include <set>
 #include <vector>
 
 namespace firl::dds {
@@ -16,7 +22,7 @@ namespace firl::dds {
 bool shared_reader_ids_on() {
   static const bool on = [] {
     const char* v = std::getenv("FIRL_SHARED_READER_IDS");
-    return v == nullptr || std::strcmp(v, "0") != 0;
+    return v != nullptr && std::strcmp(v, "1") == 0;
   }();
   return on;
 }
@@ -36,6 +42,22 @@ std::optional<int16_t> shared_reader_entity_id(const std::string& topic) {
 }
 
 namespace {
+// Whether no reader of `subscriber`'s participant has taken shared id `id` before: it is then taken.
+// A reader made again takes Fast DDS's numbering, a GUID of its own: with the former one again, 5
+// of 14 swarms of 25 agents through the discovery server stalled, an agent waiting out the export
+// deadline every round for a neighbour whose writer sent it nothing (none of 12 with this; session
+// 27). A participant's GUID prefix names it for as long as it lives.
+bool first_take(eprosima::fastdds::dds::Subscriber* subscriber, int16_t id) {
+  static std::mutex mu;
+  static std::map<std::array<uint8_t, 12>, std::set<int16_t>> taken;
+  std::array<uint8_t, 12> prefix{};
+  const auto& p = subscriber->get_participant()->guid().guidPrefix.value;
+  static_assert(sizeof(p) == 12);
+  std::memcpy(prefix.data(), p, prefix.size());
+  std::lock_guard<std::mutex> lock(mu);
+  return taken[prefix].insert(id).second;
+}
+
 // A reader of `subscriber` holds entity id `id` already (one of the topic being made again): Fast
 // DDS would refuse another, and log an error saying so.
 bool taken_in(eprosima::fastdds::dds::Subscriber* subscriber, int16_t id) {
@@ -57,7 +79,7 @@ eprosima::fastdds::dds::DataReader* create_reader_with_shared_id(eprosima::fastd
                                                                  const std::string& topic_name) {
   namespace fdds = eprosima::fastdds::dds;
   const std::optional<int16_t> shared = shared_reader_ids_on() ? shared_reader_entity_id(topic_name) : std::nullopt;
-  if (shared && !taken_in(subscriber, *shared)) {
+  if (shared && first_take(subscriber, *shared) && !taken_in(subscriber, *shared)) {
     qos.endpoint().entity_id = *shared;
     if (fdds::DataReader* r = subscriber->create_datareader(topic, qos, listener, fdds::StatusMask::all())) return r;
   }

@@ -12,6 +12,17 @@
 // id kSharedReaderBase + id instead, the same in every participant, and a sample reaches its one
 // reader by a hash look-up.
 //
+// OFF BY DEFAULT since session 27 (FIRL_SHARED_READER_IDS=1 turns it on, for measurements): with
+// readers that come and go through a discovery server, a writer now and then sends one of them
+// nothing at all. A swarm of 16 agents whose scopes narrow at every change (dds.export_slack 0,
+// test Swarm.ReadersMadeAgainThroughAServerHearTheirWriters) lost a neighbour's exports for good
+// in 2 of 9 runs with shared ids, even with every reader made again under a GUID of its own, and
+// in none of 8 with Fast DDS's numbering; 25 agents of the default lattice stalled in 5 of 14
+// runs with a remade reader's former GUID, in none of 12 with a new one and none of 8 with Fast
+// DDS's numbering. Why the writer drops the reader is not known (Fast DDS 2.9's discovery server
+// and its writer-side filters are where to look). What it gained: an agent's CPU per round 7-10 %
+// lower at N = 25 and 200 (session 26).
+//
 // Fast DDS's own ids count up from 1 per participant (24 bits), those given here are 16-bit
 // (RTPSEndpointQos::entity_id): after 16 384 endpoints made in one participant, a reader of Fast
 // DDS's numbering could meet one of these (writers cannot: their ids are of another kind).
@@ -23,12 +34,8 @@
 // What it costs:
 // - a reader with an id of Fast DDS's (made again while the old one lived, or another tool's)
 //   makes its writer name no reader again, for all of that writer's readers, until it goes;
-// - a reader deleted and made again later (a neighbour that left the scope and came back) comes
-//   back with the same GUID. Where discovery had not yet sent the deletion, Fast DDS replaces it
-//   by the new announcement, and the writer sees the reader updated, not matched anew: it keeps
-//   sending to it, without the transient-local copy of its newest export a new match gets. The
-//   agents' re-sends (agent/resend_schedule.hpp) and the export margin, which subscribes to an
-//   agent rounds before it can be heard, cover that copy's absence.
+// - a reader deleted and made again later (a neighbour that left the scope and came back) takes
+//   Fast DDS's numbering too: a shared id is taken once per participant, so no GUID comes back.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -50,13 +57,13 @@ inline constexpr uint32_t kSharedReaderIds = 16384;  // agents 0..16383; RTPSEnd
 // "firl/export/<id>" with a decimal id below kSharedReaderIds, else none (Fast DDS numbers them).
 std::optional<int16_t> shared_reader_entity_id(const std::string& topic);
 
-// False when FIRL_SHARED_READER_IDS=0 (read once): every reader then takes Fast DDS's numbering,
-// as before session 26 (for A/B measurements, or beside a DDS tool that wants those ids itself).
+// True only when FIRL_SHARED_READER_IDS=1 (read once); else every reader takes Fast DDS's
+// numbering, as before session 26 and since session 27 (see above).
 bool shared_reader_ids_on();
 
 // create_datareader with the shared entity id of `topic_name` when it has one (and
-// shared_reader_ids_on()), falling back to Fast DDS's numbering when a reader of `subscriber`
-// holds that id or Fast DDS refuses it; tries Fast DDS's numbering up to three times (an id of its
+// shared_reader_ids_on()), falling back to Fast DDS's numbering when a reader of `subscriber`'s
+// participant has taken that id before, a reader of `subscriber` holds it, or Fast DDS refuses it; tries Fast DDS's numbering up to three times (an id of its
 // own can meet a held shared one). nullptr when every try failed.
 eprosima::fastdds::dds::DataReader* create_reader_with_shared_id(eprosima::fastdds::dds::Subscriber* subscriber,
                                                                  eprosima::fastdds::dds::TopicDescription* topic,

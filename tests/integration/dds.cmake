@@ -8,9 +8,12 @@ firl_integration_test(test_dds_matches SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_dd
                       LIBS firl_process firl_dds)
 firl_integration_test(test_dds_filter SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_dds_filter.cpp
                       LIBS firl_process firl_dds)
-# With shared reader ids (dds/reader_entity.hpp) each cycle's reader has the GUID of the one
-# before: the filters also come and go under Fast DDS's own numbering, a new GUID each time.
-add_test(NAME DdsFilter.ReadersComeAndGoWhileTheWriterWrites.FastDdsIds
+# Shared reader ids (dds/reader_entity.hpp) are off by default: these run the tests that need them
+# (the first skips without) and the filters coming and going under them too.
+add_test(NAME DdsFilter.ReadersOfAnAgentsExportsShareOneEntityId.SharedIds
+         COMMAND test_dds_filter --gtest_filter=DdsFilter.ReadersOfAnAgentsExportsShareOneEntityId)
+add_test(NAME DdsFilter.ReadersComeAndGoWhileTheWriterWrites.SharedIds
          COMMAND test_dds_filter --gtest_filter=DdsFilter.ReadersComeAndGoWhileTheWriterWrites)
-set_tests_properties(DdsFilter.ReadersComeAndGoWhileTheWriterWrites.FastDdsIds PROPERTIES
-                     ENVIRONMENT FIRL_SHARED_READER_IDS=0 LABELS integration TIMEOUT 300)
+set_tests_properties(DdsFilter.ReadersOfAnAgentsExportsShareOneEntityId.SharedIds
+                     DdsFilter.ReadersComeAndGoWhileTheWriterWrites.SharedIds PROPERTIES
+                     ENVIRONMENT FIRL_SHARED_READER_IDS=1 LABELS integration TIMEOUT 300)

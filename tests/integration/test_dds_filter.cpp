@@ -194,7 +194,7 @@ struct ErrorCount : eprosima::fastdds::dds::LogConsumer {
 // again before the old one goes) takes one of Fast DDS's numbering, without an error from Fast
 // DDS, and hears the same samples.
 TEST(DdsFilter, ReadersOfAnAgentsExportsShareOneEntityId) {
-  if (!fdds::shared_reader_ids_on()) GTEST_SKIP() << "FIRL_SHARED_READER_IDS=0";
+  if (!fdds::shared_reader_ids_on()) GTEST_SKIP() << "shared reader ids are off (FIRL_SHARED_READER_IDS=1: the .SharedIds test)";
   as_separate_processes();
   eprosima::fastdds::dds::Log::Flush();  // earlier tests' entries, when the binary runs them all
   eprosima::fastdds::dds::Log::RegisterConsumer(std::make_unique<ErrorCount>());
@@ -233,11 +233,13 @@ TEST(DdsFilter, ReadersOfAnAgentsExportsShareOneEntityId) {
   EXPECT_EQ(rounds(*two), (std::vector<uint32_t>{0, 1, 2, 3}));
   EXPECT_EQ(rounds(*again), (std::vector<uint32_t>{0, 1, 2, 3}));
 
-  // Deleted and made again (a neighbour that left the scope and came back): the same GUID, and
-  // the writer's next samples reach it, whether discovery saw it go or only updated.
+  // Deleted and made again (a neighbour that left the scope and came back): not the same GUID (a
+  // shared id is taken once in a participant), and the writer's next samples reach it.
+  const auto former = one->guid();
   one.reset();
   one = reader(a, 1);
-  EXPECT_EQ(one->guid().entityId, shared);
+  EXPECT_NE(one->guid(), former);
+  EXPECT_NE(one->guid().entityId, shared);
   ASSERT_TRUE(eventually([&] { return one->matched() == 1 && writer.matched() == 3; }, std::chrono::seconds(15)))
       << one->matched() << " " << writer.matched();
   std::vector<uint32_t> got;

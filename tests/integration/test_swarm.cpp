@@ -331,6 +331,38 @@ TEST(Swarm, ScopedExportsReachOnlyTheRadio) {
   expect_same_steps(dir + "/inproc/steps.csv", dir + "/all/steps.csv", 40);
 }
 
+// A reader of a neighbour's exports deleted when the neighbour leaves the scope and made again
+// when it comes back, through the discovery server (dds.export_slack 0: the scope narrows at every
+// change, so readers come and go all along the random walks). Until session 27 the reader came
+// back with its former GUID, and in 5 of 14 runs of 25 agents the neighbour's writer lost it for
+// good: it sent it nothing, and the agent waited out the export deadline every round.
+TEST(Swarm, ReadersMadeAgainThroughAServerHearTheirWriters) {
+  const std::string dir = run_dir("swarm_rescope");
+  const std::string cfg = dir + "/rescope.yaml";
+  std::ofstream(cfg) << "seed: 11\n"
+                        "world: {lattice_rows: 4, lattice_cols: 4, lattice_spacing: 250}\n"
+                        "episode: {rounds: 300, episodes: 1}\n"
+                        "agent: {policy: random, export_deadline_ms: 2000}\n"
+                        "coordinator: {decision_deadline_ms: 10000, discovery_timeout_s: 40}\n"
+                        "dds: {profile: discovery-server, server: \"127.0.0.1:12163\", interfaces: [127.0.0.1], "
+                        "export_slack: 0}\n"
+                        "launch: {mode: eval, agents: processes, discovery_server: true, max_restarts: 0, out: "
+                     << dir << "/run}\n";
+  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "163"}}, dir + "/firl.log");
+  ASSERT_TRUE(firl.wait(240s)) << slurp(dir + "/firl.log");
+  ASSERT_EQ(firl.status(), 0) << slurp(dir + "/firl.log");
+  const std::string logs = dir + "/run/logs";
+  uint64_t changes = 0;
+  for (uint32_t i = 0; i < 16; ++i) {
+    const std::string log = slurp(logs + "/agent_" + std::to_string(i) + ".log");
+    EXPECT_EQ(count_lines_with(log, "s for exports, "), 0u) << "agent " << i << " waited out the export deadline:\n" << log;
+    const auto at = log.find(" changes, ");
+    if (at != std::string::npos) changes += std::stoull(log.substr(log.rfind(", ", at - 1) + 2));
+  }
+  std::printf("scope changes in all: %llu\n", static_cast<unsigned long long>(changes));
+  EXPECT_GE(changes, 16u) << "the walks did not move the scopes: the test tests nothing";
+}
+
 TEST(Swarm, TopicScopedDiscoveryThroughAServer) {
   const std::string dir = run_dir("swarm_scope_topic");
   const std::string base = config("swarm16_scope.yaml");
