@@ -951,7 +951,7 @@ struct AgentNode::Impl {
   // main thread holds it except while it waits (so also while it asks for an id, and through the
   // last acknowledgements at its end); a DDS thread only tries it (it never waits for the main
   // thread, which may be deleting that thread's reader) and, when it is taken, wakes the main
-  // thread instead. Saves the main thread two wake-ups per round (bench/README.md, session 22).
+  // thread instead. Saves the main thread two wake-ups per round (bench/HISTORY.md, session 22).
   // A round waiting for a rejoin is left to the main thread, which rejoins first, and so is one
   // whose perception changes the export scope (start_round_if_due).
   // t_holds_state: this thread holds state_mu (a write it makes can reach one of the agent's own

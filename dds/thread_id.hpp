@@ -6,7 +6,7 @@
 // sequence number of a GAP (the writer-side filters' and the discovery server's), per heartbeat
 // and per sample handed on: at N = 200 the agents made ~185 000 of these system calls a second,
 // eight times all their other system calls together, at 0.94 us each on this machine's VMs
-// (bench/README.md, session 23).
+// (bench/HISTORY.md, session 23).
 //
 // thread_id.cpp defines syscall() in every executable that makes a dds::Participant (every firl
 // process that uses DDS; Participant's constructor links it in). Fast DDS's calls

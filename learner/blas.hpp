@@ -4,7 +4,7 @@
 //
 // OpenBLAS reads OPENBLAS_CORETYPE, OPENBLAS_NUM_THREADS and OPENBLAS_THREAD_TIMEOUT once, when it
 // is loaded, before main(). So the learner applies learner.blas_* by setting them and re-executing
-// itself. Why they matter here (bench/README.md, session 11):
+// itself. Why they matter here (bench/HISTORY.md, session 11):
 // - kernels: OpenBLAS's own choice is not always the fastest for firl's update. On the AVX2-only
 //   EPYC VMs of session 11 it picks Zen, and Haswell's kernels update 1.45x faster with 2 threads;
 //   on the AVX-512 VMs of session 8 its own Cooperlake beat Haswell by 1.4x.
