@@ -224,13 +224,15 @@ def main():
     for bad, what in ((a.agents < 2, f"--agents {a.agents}: at least 2"), (a.rounds < 1, f"--rounds {a.rounds}: at least 1"),
                       (not (math.isfinite(a.seconds) and 0 < a.seconds <= 600), f"--seconds {a.seconds}: in (0, 600]"),
                       (not (math.isfinite(a.settle) and 0 <= a.settle <= 600), f"--settle {a.settle}: in [0, 600]"),
-                      (not 0 <= a.domain <= (231 if beside and beside[0] == "swarm" else 232),
-                       f"--domain {a.domain}: a DDS domain id in [0, 232] (231 with --beside swarm:K, which takes the next)")):
+                      (not 0 <= a.domain <= 232, f"--domain {a.domain}: a DDS domain id in [0, 232]")):
         if bad:
             raise SystemExit(f"agent_threads: {what}")
     # Fast DDS listens on 7400 + 250 x domain + 11 + 2 x participant id: a high domain has ports for
-    # too few participants on one host (dds/participant.hpp), which firl launch refuses.
-    for d, n in ((a.domain, a.agents + 1),) + (((a.domain + 1, beside[1] + 1),) if beside and beside[0] == "swarm" else ()):
+    # too few participants on one host (dds/participant.hpp), which firl launch refuses; and past
+    # 125 participants a domain's ports run into the next domain's, so the second swarm of --beside
+    # swarm:K takes the first domain after the swarm's last port.
+    beside_domain = a.domain + 1 + (a.agents + 1) // 125
+    for d, n in ((a.domain, a.agents + 1),) + (((beside_domain, beside[1] + 1),) if beside and beside[0] == "swarm" else ()):
         fits = max(0, (65535 - (7400 + 250 * d + 11)) // 2 + 1)
         if n > fits:
             raise SystemExit(f"agent_threads: domain {d} has ports for {fits} participants on one host, "
@@ -255,7 +257,7 @@ def main():
             if load.poll() is not None:
                 raise SystemExit(f"agent_threads: bench_floor exited ({load.returncode})")
         elif beside:
-            other = Swarm(firl, out, "beside", beside[1], a.rounds, "", a.domain + 1)
+            other = Swarm(firl, out, "beside", beside[1], a.rounds, "", beside_domain)
             other.start()
             other.wait_present()
         swarm.start()

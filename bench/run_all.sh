@@ -89,14 +89,18 @@ if want 7; then
     out=$(mktemp -d /tmp/firl-bench-full.XXXXXX)
     for agents in inproc processes; do
       start=$(date +%s.%N)
-      FIRL_DOMAIN=$(( 223 + $$ % 10 )) "$BIN/firl" train --mode "$agents" --out "$out/$agents" \
+      FIRL_DOMAIN=$(( 212 + $$ % 18 )) "$BIN/firl" train --mode "$agents" --out "$out/$agents" \
         > "$out/$agents.log" 2>&1 || { echo "$agents: failed (see $out/$agents.log)"; continue; }
       rss=$(grep -ho "peak RSS [0-9]* MB" "$out/$agents"/logs/agent_*.log 2>/dev/null | awk '{print $3}' | sort -n |
             awk 'NR == 1 {lo = $1} {hi = $1} END {if (NR) printf ", agents'"'"' peak RSS %s-%s MB", lo, hi}' || true)
       awk -v s="$start" -v e="$(date +%s.%N)" -v a="$agents" -v r="$rss" 'BEGIN {printf "%-10s %8.1f s%s\n", a, e - s, r}'
     done
-    sha=$(cd "$out" && sha256sum inproc/policy.safetensors processes/policy.safetensors 2>/dev/null | awk '{print $1}' | sort -u || true)
-    if [[ -n $sha && $(wc -l <<< "$sha") == 1 ]]; then echo "both wrote the same policy file (sha256 ${sha:0:16}...)"; fi
+    sums=$(cd "$out" && sha256sum inproc/policy.safetensors processes/policy.safetensors 2>/dev/null || true)
+    if [[ $(grep -c . <<< "$sums") == 2 ]]; then
+      sha=$(awk '{print $1}' <<< "$sums" | sort -u)
+      if [[ $(wc -l <<< "$sha") == 1 ]]; then echo "both wrote the same policy file (sha256 ${sha:0:16}...)"
+      else echo "the two policy files differ:"; echo "$sums"; fi
+    fi
   else
     echo "(skipped: set FIRL_BENCH_FULL=1 to run it)"
   fi

@@ -37,7 +37,8 @@ uint32_t effective_domain(const config::DdsConfig& cfg);
 // its own participant id and listens on 7400 + 250 x domain + 11 + 2 x id (the RTPS port mapping);
 // one whose port would pass 65535 is still made, but discovers no one and no one discovers it.
 // 29 063 in domain 0, 438 in 229, 188 in 231, 63 in 232 (a discovery server's own port, given in
-// dds.server, takes no id).
+// dds.server, takes no id). A domain's range is 250 ports: from participant id 120 on, its ports
+// are the next domain's, so two large swarms at once want domains further apart.
 uint32_t participants_per_host(uint32_t domain);
 
 // The largest domain in which one host can run `participants`, or -1 if none can.

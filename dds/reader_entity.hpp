@@ -21,7 +21,9 @@
 // runs with a remade reader's former GUID, in none of 12 with a new one and none of 8 with Fast
 // DDS's numbering. Why the writer drops the reader is not known (Fast DDS 2.9's discovery server
 // and its writer-side filters are where to look). What it gained: an agent's CPU per round 7-10 %
-// lower at N = 25 and 200 (session 26).
+// lower at N = 25 and 200 (session 26, when a remade reader took its shared id back; now that it
+// takes Fast DDS's numbering, its writers name no reader while it lives, and the gain fades as
+// scopes change).
 //
 // Fast DDS's own ids count up from 1 per participant (24 bits), those given here are 16-bit
 // (RTPSEndpointQos::entity_id): after 16 384 endpoints made in one participant, a reader of Fast

@@ -24,6 +24,7 @@
 #include <fstream>
 #include <random>
 #include <regex>
+#include <sstream>
 #include <vector>
 
 #include "harness.hpp"
@@ -333,9 +334,11 @@ TEST(Swarm, ScopedExportsReachOnlyTheRadio) {
 
 // A reader of a neighbour's exports deleted when the neighbour leaves the scope and made again
 // when it comes back, through the discovery server (dds.export_slack 0: the scope narrows at every
-// change, so readers come and go all along the random walks). Until session 27 the reader came
-// back with its former GUID, and in 5 of 14 runs of 25 agents the neighbour's writer lost it for
-// good: it sent it nothing, and the agent waited out the export deadline every round.
+// change, so readers come and go all along the random walks), hears that neighbour. With Fast
+// DDS's entity ids, the default, it passed 8 of 8 runs; with shared reader ids
+// (FIRL_SHARED_READER_IDS=1) a writer lost a remade reader for good in 2 of 9 (it sent it nothing,
+// and the agent waited out the export deadline every round until the run's end), which is why they
+// are off (dds/reader_entity.hpp, session 27).
 TEST(Swarm, ReadersMadeAgainThroughAServerHearTheirWriters) {
   const std::string dir = run_dir("swarm_rescope");
   const std::string cfg = dir + "/rescope.yaml";
@@ -349,13 +352,27 @@ TEST(Swarm, ReadersMadeAgainThroughAServerHearTheirWriters) {
                         "launch: {mode: eval, agents: processes, discovery_server: true, max_restarts: 0, out: "
                      << dir << "/run}\n";
   launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "163"}}, dir + "/firl.log");
-  ASSERT_TRUE(firl.wait(240s)) << slurp(dir + "/firl.log");
-  ASSERT_EQ(firl.status(), 0) << slurp(dir + "/firl.log");
   const std::string logs = dir + "/run/logs";
+  // Rounds that went on without an export they waited for ("waited 2.000061 s for exports, 1
+  // missing (9 (latest none, in scope))"); a slow round that got them all says "0 missing".
+  auto missed = [&](uint32_t i) {
+    std::istringstream in(slurp(logs + "/agent_" + std::to_string(i) + ".log"));
+    std::string line, out;
+    while (std::getline(in, line))
+      if (line.find("s for exports, ") != std::string::npos && line.find(" 0 missing (") == std::string::npos)
+        out += line + "\n";
+    return out;
+  };
+  // 6 s when it passes; a lost reader costs 2 s a round to the end (the launch is stopped here).
+  const bool ended = firl.wait(150s);
+  if (!ended)
+    for (uint32_t i = 0; i < 16; ++i) ADD_FAILURE() << "agent " << i << ":\n" << missed(i);
+  ASSERT_TRUE(ended) << "the swarm had not finished 300 rounds after 150 s:\n" << slurp(dir + "/firl.log");
+  ASSERT_EQ(firl.status(), 0) << slurp(dir + "/firl.log");
   uint64_t changes = 0;
   for (uint32_t i = 0; i < 16; ++i) {
     const std::string log = slurp(logs + "/agent_" + std::to_string(i) + ".log");
-    EXPECT_EQ(count_lines_with(log, "s for exports, "), 0u) << "agent " << i << " waited out the export deadline:\n" << log;
+    EXPECT_EQ(missed(i), "") << "agent " << i << " went on without a neighbour's export:\n" << log;
     const auto at = log.find(" changes, ");
     if (at != std::string::npos) changes += std::stoull(log.substr(log.rfind(", ", at - 1) + 2));
   }
