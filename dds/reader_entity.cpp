@@ -3,11 +3,10 @@
 #include "dds/topics.hpp"
 
 #include <fastdds/dds/core/status/StatusMask.hpp>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
-
-#include <fastdds/dds/domain/DomainParticipant.hpp>
 
 #include <array>
 #include <cstdlib>

@@ -65,8 +65,9 @@ bool shared_reader_ids_on();
 
 // create_datareader with the shared entity id of `topic_name` when it has one (and
 // shared_reader_ids_on()), falling back to Fast DDS's numbering when a reader of `subscriber`'s
-// participant has taken that id before, a reader of `subscriber` holds it, or Fast DDS refuses it; tries Fast DDS's numbering up to three times (an id of its
-// own can meet a held shared one). nullptr when every try failed.
+// participant has taken that id before, a reader of `subscriber` holds it, or Fast DDS refuses it;
+// tries Fast DDS's numbering up to three times (an id of its own can meet a held shared one).
+// nullptr when every try failed.
 eprosima::fastdds::dds::DataReader* create_reader_with_shared_id(eprosima::fastdds::dds::Subscriber* subscriber,
                                                                  eprosima::fastdds::dds::TopicDescription* topic,
                                                                  eprosima::fastdds::dds::DataReaderQos qos,

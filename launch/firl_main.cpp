@@ -239,8 +239,9 @@ void check_domain_ports(const config::Config& cfg, const launch::SwarmPlan& plan
   const uint32_t fits = dds::participants_per_host(domain);
   if (agents + others <= fits) return;
   const int largest = dds::largest_domain_for(agents + others);
+  const char* env = std::getenv("FIRL_DOMAIN");  // effective_domain's source: set and not empty
   throw std::runtime_error(
-      "DDS domain " + std::to_string(domain) + (std::getenv("FIRL_DOMAIN") && *std::getenv("FIRL_DOMAIN") ? " (FIRL_DOMAIN)" : " (dds.domain)") +
+      "DDS domain " + std::to_string(domain) + (env && *env ? " (FIRL_DOMAIN)" : " (dds.domain)") +
       " has ports for " + std::to_string(fits) + " participants on one host (Fast DDS listens on 7400 + 250 x " +
       "domain + 11 + 2 x participant id, up to 65535), and this swarm makes " + std::to_string(agents + others) +
       " here (" + std::to_string(agents) + " agent processes, the coordinator" + (plan.train ? ", the learner" : "") +
