@@ -109,6 +109,11 @@ def window(before, after, seconds):
     return n, {i: (1000.0 * c / HZ / n / seconds, v / n / seconds, iv / n / seconds) for i, (c, v, iv) in slots.items()}
 
 
+def participants_per_host(domain):
+    """The participants of one host whose ports fit in `domain` (dds::participants_per_host)."""
+    return max(0, (65535 - (7400 + 250 * domain + 11)) // 2 + 1)
+
+
 def lines(path):
     try:
         with open(path) as f:
@@ -121,7 +126,7 @@ class Swarm:
     """A `firl launch` of n agent processes through its own discovery server on 127.0.0.1, random
     walk, in its own DDS domain; stop() ends it and kills by pid whatever it leaves behind."""
 
-    def __init__(self, firl, out, name, n, rounds, world_keys, domain):
+    def __init__(self, firl, out, name, n, rounds, world_keys, domain, dds_keys="", launch_keys=""):
         rows = int(n ** 0.5)
         while n % rows:
             rows -= 1
@@ -131,15 +136,17 @@ class Swarm:
         self.log_path = os.path.join(out, f"launch-{name}.log" if name != "swarm" else "launch.log")
         self.n, self.launch, self.started = n, None, set()
         world = f", {world_keys}" if world_keys.strip() else ""
+        dds = f", {dds_keys}" if dds_keys.strip() else ""
+        launch = f", {launch_keys}" if launch_keys.strip() else ""
         with open(self.yaml, "w") as f:
             f.write(f"world: {{lattice_rows: {rows}, lattice_cols: {n // rows}{world}}}\n"
                     f"episode: {{rounds: {rounds}, episodes: 100000}}\n"
                     "agent: {policy: random, export_deadline_ms: 5000}\n"
                     "coordinator: {discovery_timeout_s: 120, decision_deadline_ms: 10000}\n"
                     f"dds: {{export_scope: radio, scope_by: auto, profile: discovery-server, "
-                    f"server: \"127.0.0.1:{12000 + domain}\", interfaces: [127.0.0.1]}}\n"
+                    f"server: \"127.0.0.1:{12000 + domain}\", interfaces: [127.0.0.1]{dds}}}\n"
                     f"launch: {{mode: eval, agents: processes, out: {self.run}, max_restarts: 0, "
-                    f"discovery_server: true}}\n")
+                    f"discovery_server: true{launch}}}\n")
 
     def start(self):
         env = dict(os.environ, FIRL_DOMAIN=str(self.domain))
@@ -188,7 +195,7 @@ class Swarm:
                 self.launch.wait()
         for p in self.started - {self.launch.pid}:  # any left (the launch died, or was killed): by pid
             try:
-                if comm(p).startswith(("firl", "fast-discovery")):
+                if comm(p).startswith(("firl", "fast-discovery", "callgrind", "valgrind")):
                     os.kill(p, signal.SIGKILL)
             except ProcessLookupError:
                 pass
@@ -203,6 +210,7 @@ def main():
     ap.add_argument("--settle", type=float, default=8.0, help="wait after every agent is present")
     ap.add_argument("--domain", type=int, default=225)
     ap.add_argument("--world", default="", help='more world keys, e.g. "comm_range: 400"')
+    ap.add_argument("--dds", default="", help='more dds keys, e.g. "export_slack: 64"')
     ap.add_argument("--beside", default="", metavar="K:KB|swarm:K",
                     help="K bench_floor processes beside the swarm, each walking KB per datagram; "
                          "or a second swarm of K agents")
@@ -233,7 +241,7 @@ def main():
     # swarm:K takes the first domain after the swarm's last port.
     beside_domain = a.domain + 1 + (a.agents + 1) // 125
     for d, n in ((a.domain, a.agents + 1),) + (((beside_domain, beside[1] + 1),) if beside and beside[0] == "swarm" else ()):
-        fits = max(0, (65535 - (7400 + 250 * d + 11)) // 2 + 1)
+        fits = participants_per_host(d)
         if n > fits:
             raise SystemExit(f"agent_threads: domain {d} has ports for {fits} participants on one host, "
                              f"and the swarm makes {n}: use a lower --domain")
@@ -244,7 +252,7 @@ def main():
             raise SystemExit(f"agent_threads: no {exe}: build first (scripts/build.sh)")
 
     out = tempfile.mkdtemp(prefix="firl-agent-threads.")
-    swarm = Swarm(firl, out, "swarm", a.agents, a.rounds, a.world, a.domain)
+    swarm = Swarm(firl, out, "swarm", a.agents, a.rounds, a.world, a.domain, a.dds)
     run = swarm.run
     other = None  # the second swarm of --beside swarm:K
     load = None  # bench_floor of --beside K:KB
@@ -295,13 +303,17 @@ def main():
         if other is not None:
             other.stop()
 
-    heard = []
+    heard, scope_changes, scope_rounds = [], 0, 0
     for name in os.listdir(os.path.join(run, "logs")):
         if name.startswith("agent_"):
             with open(os.path.join(run, "logs", name)) as f:
-                m = re.findall(r"exports heard ([0-9.]+)", f.read())
-                if m:
-                    heard.append(float(m[-1]))
+                text = f.read()
+            m = re.findall(r"exports heard ([0-9.]+)", text)
+            if m:
+                heard.append(float(m[-1]))
+            c = re.findall(r"over (\d+) rounds \(scope \w+ by \w+, (\d+) changes", text)
+            if c:
+                scope_rounds, scope_changes = scope_rounds + int(c[-1][0]), scope_changes + int(c[-1][1])
     rounds = r1 - r0
     rate = rounds / (t1 - t0)
     n_run, run_w = window(s0, s1, t1 - t0)
@@ -310,6 +322,9 @@ def main():
     print(f"N = {n_run}: {rate:.1f} rounds/s in the running window ({rounds} rounds in {t1 - t0:.1f} s); "
           f"exports heard per agent and round, median over agents: "
           f"{statistics.median(heard) if heard else float('nan'):.2f}")
+    if scope_rounds:
+        print(f"export scope changes per agent and round, the whole run: {scope_changes / scope_rounds:.4f} "
+              f"({scope_changes} over {scope_rounds} agent-rounds)")
     if beside and beside[0] == "floor":
         print(f"beside the swarm: {beside[1]} bench_floor agent processes (and their coordinator), "
               f"each walking {beside[2]} KB per datagram")

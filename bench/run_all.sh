@@ -6,7 +6,8 @@
 #      127.0.0.1, no DDS (bench_floor; per agent and per datagram, as N grows)
 #   3. where an agent's CPU goes, per thread, at the smallest and the largest N (agent_threads.py), and
 #      the smallest again with a radio wide enough for the largest N's neighbourhoods (the per-agent
-#      cost's growth with N at the same work: one line at the end)
+#      cost's growth with N at the same work: one line at the end), and one agent's instructions per
+#      round at those two ends under callgrind (agent_instructions.py: its work, against its time)
 #   4. agent decision latency, Eigen vs libtorch (bench_policy, Google Benchmark medians of 5)
 #   5. learner DQN updates/s beside the Python peers (run_learner_bench.sh)
 #   6. weight-push latency to all agents of a 25-agent swarm (bench_weights)
@@ -60,6 +61,23 @@ if want 3; then
     agent_threads "${ends[0]}w" --agents "${ends[0]}" --world "comm_range: $radio"
     awk -v a="${ends[0]}w" -v b="${ends[1]}" -v r="$radio" '$1 == a {x = $2} $1 == b {y = $2}
       END {if (x > 0 && y > 0) printf "per-agent CPU per round at the same neighbourhoods: N = %s (%d m radio) %.4f ms, N = %s %.4f ms: %.2fx\n", substr(a, 1, length(a) - 1), r, x, b, y, y / x}' "$threads_out"
+    # The same two agents' work, counted: instructions per round under callgrind (one agent each:
+    # an edge agent of N = 25, which with the 400 m radio hears about what N = 200's centre agent does).
+    if command -v valgrind >/dev/null && command -v callgrind_control >/dev/null; then
+      echo "instructions per round of one agent at each end (agent_instructions.py, callgrind):"
+      for end in "${ends[0]}w" "${ends[1]}"; do
+        if [[ $end == *w ]]; then args=(--agents "${end%w}" --agent 2 --world "comm_range: $radio"); else args=(--agents "$end"); fi
+        if bench/agent_instructions.py --build "$BUILD" --domain $(( 224 + $$ % 6 )) "${args[@]}" 2>>"$threads_log" | tee "$threads_out.run"; then
+          { grep -m1 "^instructions per agent and round:" "$threads_out.run" || true; } | awk -v l="i$end" '{print l, $6}' >> "$threads_out"
+        else
+          echo "$end: agent_instructions.py failed (see $threads_log)"
+        fi
+      done
+      awk -v a="i${ends[0]}w" -v b="i${ends[1]}" -v r="$radio" '$1 == a {x = $2} $1 == b {y = $2}
+        END {if (x > 0 && y > 0) printf "per-agent instructions per round at the same neighbourhoods: N = %s (%d m radio) %.1f K, N = %s %.1f K: %.2fx\n", substr(a, 2, length(a) - 2), r, x, substr(b, 2), y, y / x}' "$threads_out"
+    else
+      echo "(no valgrind: the instruction counts of agent_instructions.py are left out; scripts/install_deps.sh installs it)"
+    fi
   fi
   rm -f "$threads_out" "$threads_out.run"
   echo

@@ -200,6 +200,11 @@ struct LaunchConfig {
   // start_gap_ms after the one before (launch/supervisor.cpp). Unset: config::start_batch() picks.
   std::optional<uint32_t> start_batch;
   double start_gap_ms = 30000.0;
+  // Agent processes started under this command, its words before firl-agent's (a launch prefix:
+  // [valgrind, --tool=callgrind], [taskset, -c, "1"], [nice, -n, "10"]); a first word without a
+  // '/' is looked up on PATH. Empty: none. Only the agents of prefix_agents, all when that is empty.
+  std::vector<std::string> agent_prefix;
+  std::vector<uint32_t> prefix_agents;
 };
 
 // The whole configuration of a run.

@@ -126,6 +126,24 @@ class Section {
     }
     out = v;
   }
+  // A list of integers in [lo, hi], each once (`what` names them in the error).
+  template <class U>
+  void integers(const char* key, std::vector<U>& out, long long lo, long long hi, const char* what) {
+    YAML::Node n = raw(key);
+    if (!n) return;
+    std::ostringstream expected;
+    expected << "expected a list of " << what << " in [" << lo << ", " << hi << "], each once";
+    if (!n.IsSequence()) fail(n, key, expected.str(), show(n));
+    std::vector<U> v;
+    for (const auto& e : n) {
+      long long x = 0;
+      if (!e.IsScalar() || !YAML::convert<long long>::decode(e, x) || x < lo || x > hi ||
+          std::find(v.begin(), v.end(), static_cast<U>(x)) != v.end())
+        fail(e, key, expected.str(), show(n));
+      v.push_back(static_cast<U>(x));
+    }
+    out = v;
+  }
   void strings(const char* key, std::vector<std::string>& out) {
     YAML::Node n = raw(key);
     if (!n) return;
@@ -365,6 +383,14 @@ void read_all(const YAML::Node& root, const std::string& file, Config& cfg) {
     cfg.launch.start_batch = b;
   }
   la.nonneg("start_gap_ms", cfg.launch.start_gap_ms);
+  la.strings("agent_prefix", cfg.launch.agent_prefix);
+  for (const auto& w : cfg.launch.agent_prefix)
+    if (w.empty()) la.fail(la.raw("agent_prefix"), "agent_prefix", "expected a command's words, none empty", "\"\"");
+  const long long last_agent = static_cast<long long>(cfg.world.num_agents()) - 1;
+  la.integers("prefix_agents", cfg.launch.prefix_agents, 0, last_agent, "agent ids");
+  if (!cfg.launch.prefix_agents.empty() && cfg.launch.agent_prefix.empty())
+    la.fail(la.raw("prefix_agents"), "prefix_agents",
+            "names the agents started under launch.agent_prefix, which is empty", show(la.raw("prefix_agents")));
   la.finish();
 
   top.finish();
@@ -614,6 +640,10 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "discovery_server" << YAML::Value << c.launch.discovery_server;
   if (c.launch.start_batch) e << YAML::Key << "start_batch" << YAML::Value << *c.launch.start_batch;
   e << YAML::Key << "start_gap_ms" << YAML::Value << c.launch.start_gap_ms;
+  if (!c.launch.agent_prefix.empty())
+    e << YAML::Key << "agent_prefix" << YAML::Value << YAML::Flow << c.launch.agent_prefix;
+  if (!c.launch.prefix_agents.empty())
+    e << YAML::Key << "prefix_agents" << YAML::Value << YAML::Flow << c.launch.prefix_agents;
   e << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";

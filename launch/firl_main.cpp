@@ -152,11 +152,55 @@ class Progress {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
 
+// Where a config came from, for messages.
+std::string source_of(const config::Config& cfg) { return cfg.source.empty() ? std::string("config") : cfg.source; }
+
+// The executable `name` in a folder of $PATH; "" when there is none.
+std::string on_path(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  std::stringstream dirs(path ? path : "/usr/bin");
+  for (std::string d; std::getline(dirs, d, ':');)
+    if (!d.empty() && ::access((d + "/" + name).c_str(), X_OK) == 0) return d + "/" + name;
+  return "";
+}
+
+// launch.agent_prefix with its command found (a word without a '/' on PATH), checked against the
+// swarm's agents.
+void plan_agent_prefix(const config::Config& cfg, launch::SwarmPlan& plan) {
+  const config::LaunchConfig& la = cfg.launch;
+  if (la.agent_prefix.empty()) return;
+  const std::string where = source_of(cfg) + ": launch.agent_prefix: ";
+  if (!plan.agent_processes) {
+    std::fprintf(stderr, "[firl] %snot used: the agents run inside the coordinator\n", where.c_str());
+    return;
+  }
+  plan.agent_prefix = la.agent_prefix;
+  std::string& exe = plan.agent_prefix.front();
+  if (exe.find('/') == std::string::npos) {
+    const std::string found = on_path(exe);
+    if (found.empty()) throw std::runtime_error(where + "'" + exe + "' is not on PATH");
+    exe = found;
+  } else if (::access(exe.c_str(), X_OK) != 0) {
+    throw std::runtime_error(where + "'" + exe + "' is not an executable file");
+  }
+  for (uint32_t id : la.prefix_agents) {
+    if (id >= plan.num_agents)
+      throw std::runtime_error(source_of(cfg) + ": launch.prefix_agents: agent " +
+                               std::to_string(id) + " is not one of this swarm's " + std::to_string(plan.num_agents));
+    plan.prefix_agents.insert(id);
+  }
+  std::string ids, words;
+  for (uint32_t id : plan.prefix_agents) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
+  for (const auto& w : plan.agent_prefix) words += (words.empty() ? "" : " ") + w;
+  std::fprintf(stderr, "[firl] %s start under: %s\n", ids.empty() ? "all agents" : ("agents " + ids).c_str(),
+               words.c_str());
+}
+
 // launch.discovery_server: the fast-discovery-server command for dds.server ("" when not asked);
 // its profile goes to DIR/discovery_server.xml.
 std::vector<std::string> discovery_server_command(const config::Config& cfg, const std::string& dir) {
   if (!cfg.launch.discovery_server) return {};
-  const std::string where = (cfg.source.empty() ? std::string("config") : cfg.source) + ": launch.discovery_server: ";
+  const std::string where = source_of(cfg) + ": launch.discovery_server: ";
   if (cfg.dds.profile != config::Profile::kDiscoveryServer)
     throw std::runtime_error(where + "true needs dds.profile: discovery-server (got " + config::to_string(cfg.dds.profile) +
                              ")");
@@ -165,14 +209,7 @@ std::vector<std::string> discovery_server_command(const config::Config& cfg, con
   if (colon == 0 || port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
       std::stoul(port) == 0 || std::stoul(port) > 65535)
     throw std::runtime_error(where + "dds.server must be ADDRESS:PORT (port 1-65535), got '" + cfg.dds.server + "'");
-  std::string exe;
-  const char* path = std::getenv("PATH");
-  std::stringstream dirs(path ? path : "/usr/bin");
-  for (std::string d; std::getline(dirs, d, ':');)
-    if (!d.empty() && ::access((d + "/fast-discovery-server").c_str(), X_OK) == 0) {
-      exe = d + "/fast-discovery-server";
-      break;
-    }
+  const std::string exe = on_path("fast-discovery-server");
   if (exe.empty())
     throw std::runtime_error(where + "fast-discovery-server is not on PATH (Debian package fastdds-tools; "
                              "scripts/install_deps.sh installs it)");
@@ -200,6 +237,7 @@ launch::SwarmPlan plan_for(const config::Config& cfg, const std::string& dir, bo
   plan.start_gap_ms = cfg.launch.start_gap_ms;
   plan.security = cfg.dds.security.enabled;
   plan.discovery_server = discovery_server_command(cfg, dir);
+  plan_agent_prefix(cfg, plan);
   return plan;
 }
 

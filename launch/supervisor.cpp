@@ -133,7 +133,9 @@ int Supervisor::run(const std::function<void()>& tick) {
     return identity(a, "learner");
   };
   auto agent_argv = [&](uint32_t id) {
-    std::vector<std::string> a = {plan_.bin_dir + "/firl-agent", "--config", cfg, "--id", std::to_string(id)};
+    std::vector<std::string> a;
+    if (plan_.prefix_agents.empty() || plan_.prefix_agents.count(id)) a = plan_.agent_prefix;
+    a.insert(a.end(), {plan_.bin_dir + "/firl-agent", "--config", cfg, "--id", std::to_string(id)});
     if (!plan_.agent_policy.empty()) {
       a.push_back("--agent-policy");
       a.push_back(plan_.agent_policy);

@@ -11,6 +11,7 @@
 #include <atomic>
 #include <functional>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,8 @@ struct SwarmPlan {
   std::vector<std::string> discovery_server;  // non-empty: this command (fast-discovery-server ...)
                                               // starts first and stops last
   std::map<std::string, std::string> env; // extra environment for every child
+  std::vector<std::string> agent_prefix;  // agents start under this command (launch.agent_prefix, resolved)
+  std::set<uint32_t> prefix_agents;       // the agents that do; empty: all
   bool security = false;                  // DDS-Security: each child gets its identity (--identity), and
                                           // in eval the agents get the policy file (only the learner
                                           // may publish weights)

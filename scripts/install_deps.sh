@@ -14,6 +14,7 @@ PKGS=(
   libzstd-dev liblz4-dev
   libssl-dev openssl
   gnuplot-nox librsvg2-bin procps iproute2 python3
+  valgrind  # bench/agent_instructions.py: one agent's instructions per round under callgrind
   libcpp-httplib-dev
   chromium
   podman runc debootstrap podman-compose

@@ -321,6 +321,44 @@ TEST(Launch, ASwarmPastItsDomainsPortsIsRefused) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/run/logs/coordinator.log")) << "a process was started";
 }
 
+// launch.agent_prefix starts the agents of prefix_agents under a command (here a shell that notes
+// its arguments, then runs them), the others as they are; the swarm runs its episode either way.
+// A prefix command that is not on PATH is refused before anything starts.
+TEST(Launch, AgentsOfPrefixAgentsStartUnderTheAgentPrefix) {
+  const std::string dir = run_dir("launch_agent_prefix");
+  const std::string marks = dir + "/prefixed.txt";
+  std::filesystem::remove(marks);
+  const std::string cfg = write_config(
+      dir, "world: {lattice_rows: 3, lattice_cols: 3}\nepisode: {rounds: 30, episodes: 1}\n"
+           "agent: {policy: field-following}\ncoordinator: {discovery_timeout_s: 30, decision_deadline_ms: 2000}\n"
+           "launch: {mode: eval, out: " + dir + "/run, agent_prefix: [sh, -c, 'echo \"$*\" >> " + marks +
+               "; exec \"$@\"', prefixed], prefix_agents: [2, 7]}\n");
+  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "158"}}, dir + "/firl.log");
+  ASSERT_TRUE(firl.wait(std::chrono::seconds(120))) << slurp(dir + "/firl.log");
+  const std::string log = slurp(dir + "/firl.log");
+  EXPECT_EQ(firl.status(), 0) << log;
+  EXPECT_NE(log.find("agents 2, 7 start under: /"), std::string::npos) << log;
+  const std::string noted = slurp(marks);
+  EXPECT_EQ(count_lines_with(noted, "/firl-agent --config "), 2u) << noted;
+  EXPECT_EQ(count_lines_with(noted, "--id 2"), 1u) << noted;
+  EXPECT_EQ(count_lines_with(noted, "--id 7"), 1u) << noted;
+  EXPECT_EQ(read_csv(dir + "/run/steps.csv").size(), 31u) << slurp(dir + "/run/steps.csv");
+  // Every agent took part, prefixed or not.
+  for (int i = 0; i < 9; ++i)
+    EXPECT_EQ(count_lines_with(slurp(dir + "/run/logs/agent_" + std::to_string(i) + ".log"), "joined domain 158"), 1u)
+        << "agent " << i;
+
+  const std::string bad = write_config(dir, std::string(kSmallSwarm) + "launch: {mode: eval, out: " + dir +
+                                                "/run-bad, agent_prefix: [no-such-prefix-command, -x]}\n");
+  launch::Child refused({bin("firl"), "launch", bad}, {{"FIRL_DOMAIN", "158"}}, dir + "/bad.log");
+  ASSERT_TRUE(refused.wait(std::chrono::seconds(10)));
+  EXPECT_NE(refused.status(), 0);
+  EXPECT_NE(slurp(dir + "/bad.log").find("launch.agent_prefix: 'no-such-prefix-command' is not on PATH"),
+            std::string::npos)
+      << slurp(dir + "/bad.log");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/run-bad/logs/coordinator.log")) << "a process was started";
+}
+
 TEST(Launch, BadCommandLinesNameTheArgument) {
   const std::string dir = run_dir("launch_cli");
   launch::Child a({bin("firl"), "train", "--episodes", "zero"}, {}, dir + "/a.log");

@@ -91,6 +91,29 @@ TEST(Config, BadValuesAreRejectedWithWhatIsAllowed) {
   EXPECT_NE(error_of("learner:\n  blas_threads: -1\n").find("key 'blas_threads'"), std::string::npos);
 }
 
+TEST(Config, AgentPrefixNamesItsAgents) {
+  const Config c = load_string(to_yaml(load_string("world: {lattice_rows: 2, lattice_cols: 3}\n"
+                                                   "launch: {agent_prefix: [valgrind, --tool=callgrind], "
+                                                   "prefix_agents: [5, 0]}\n")));
+  EXPECT_EQ(c.launch.agent_prefix, (std::vector<std::string>{"valgrind", "--tool=callgrind"}));
+  EXPECT_EQ(c.launch.prefix_agents, (std::vector<uint32_t>{5, 0}));
+  EXPECT_TRUE(load_string("").launch.agent_prefix.empty());
+  const std::string six = "world: {lattice_rows: 2, lattice_cols: 3}\nlaunch:\n  agent_prefix: [nice]\n";
+  EXPECT_NE(error_of(six + "  prefix_agents: [6]\n")
+                .find("t.yaml:4: key 'prefix_agents': expected a list of agent ids in [0, 5], each once, got '[6]'"),
+            std::string::npos)
+      << error_of(six + "  prefix_agents: [6]\n");
+  EXPECT_NE(error_of(six + "  prefix_agents: [1, 1]\n").find("each once"), std::string::npos);
+  EXPECT_NE(error_of(six + "  prefix_agents: 1\n").find("key 'prefix_agents': expected a list"), std::string::npos);
+  EXPECT_NE(error_of("launch: {prefix_agents: [0]}\n")
+                .find("key 'prefix_agents': names the agents started under launch.agent_prefix, which is empty"),
+            std::string::npos);
+  EXPECT_NE(error_of("launch: {agent_prefix: [\"\", x]}\n").find("key 'agent_prefix': expected a command's words"),
+            std::string::npos);
+  EXPECT_NE(error_of("launch: {agent_prefix: nice}\n").find("key 'agent_prefix': expected a list of strings"),
+            std::string::npos);
+}
+
 TEST(Config, ComplexKeyIsAConfigError) {
   // A list or a mapping as a key (found by fuzz/fuzz_config) used to escape as a yaml-cpp
   // conversion exception without file or line.
