@@ -41,13 +41,18 @@ constexpr int kLinkNoticeS = 15;
 // With the discovery-server profile (dds.rematch_after_s): a matched reader of a neighbour in
 // radio range that has heard nothing for this many rounds and seconds is made again, and an
 // agent with two neighbours whose readers stayed silent after being made again makes its
-// participant again (agent/silence_watch.hpp). An agent with no perception for kStarvedS, and
-// then for the rematch wait, while its reader is matched, makes its participant again too
+// participant again (agent/silence_watch.hpp); so does one whose unmatched readers of two
+// neighbours, made again, stayed unmatched kSilentS. An agent with no perception for kStarvedS,
+// and then for the rematch wait, while its reader is matched, makes its participant again too
 // (rejoin()).
 constexpr uint32_t kSilentRounds = 10;
 constexpr double kSilentS = 12.0;  // and seconds: past the DDS lease (10 s), which unmatches a dead neighbour
 constexpr uint32_t kSilentRemakes = 2;
 constexpr double kStarvedS = 5.0;
+// Export readers of two neighbours remade and still unmatched (dds/rematch.hpp) make the
+// participant again at most this often: after 60 s, then doubling waits up to 8 minutes.
+constexpr double kExportsRejoinFirstS = 60.0;
+constexpr double kExportsRejoinMaxS = 480.0;
 
 // Exports are best-effort; when an agent re-sends its export: agent/resend_schedule.hpp.
 
@@ -433,6 +438,9 @@ struct AgentNode::Impl {
   // perception for kStarvedS and then for the rematch wait (its reader never reached the
   // coordinator's writer through the server), makes its participant again; then at doubling waits.
   dds::Rematch rm_rejoin{0};
+  // When the participant may next be made again for export readers remade in vain, and the wait
+  // after that (rematch_endpoints()).
+  double exports_rejoin_at = 0, exports_rejoin_wait = kExportsRejoinFirstS;
   uint64_t endpoints_remade = 0;
   bool learner_expected = false;  // an episode start with exploration, or a round asking for a policy version
   void remade(const std::string& what) {
@@ -477,6 +485,20 @@ struct AgentNode::Impl {
       exports_of_dropped += r->counters().messages.load();
       r = make_neighbour_reader(u);
       remade("export reader of agent " + std::to_string(u));
+    }
+    // Remade and unmatched still, for two neighbours: the server's entry of this participant is
+    // what is broken (dds/rematch.hpp), and this agent waits out the export deadline every round
+    // for those neighbours; a new participant is announced afresh. At doubling intervals: two
+    // neighbours gone for good (devices switched off) leave their readers unmatched too.
+    uint32_t in_vain = 0;
+    for (const auto& [u, rm] : rm_exports)
+      if (export_readers.count(u) && rm.remade_in_vain(t, kSilentS)) ++in_vain;
+    if (in_vain >= 2 && t >= exports_rejoin_at) {
+      rejoin_why =
+          "the export readers of " + std::to_string(in_vain) + " neighbours did not match after being made again";
+      exports_rejoin_at = t + exports_rejoin_wait;
+      exports_rejoin_wait = std::min(2 * exports_rejoin_wait, kExportsRejoinMaxS);
+      return;
     }
     if (rm_export_out.due(!any_heard || export_out->matched() > 0, t)) {
       export_out = make_export_writer();

@@ -40,6 +40,7 @@ class Rematch {
     if (matched) {
       unmatched_ = false;
       wait_s_ = first_s_;
+      remakes_ = 0;
       return false;
     }
     if (!unmatched_) {
@@ -50,13 +51,22 @@ class Rematch {
     if (now_s - since_ < wait_s_) return false;
     since_ = now_s;
     wait_s_ = std::min(2 * wait_s_, max_s_);
+    ++remakes_;
     return true;
+  }
+  // Whether making the endpoint again did not help: since it last matched, due() has said so
+  // twice, or once and it has gone `grace_s` unmatched since. A Fast DDS 2.9 discovery server can
+  // keep a participant's entry broken so (Fast-DDS#5780): its remade endpoints are announced to
+  // the same entry, and only a new participant is heard.
+  bool remade_in_vain(double now_s, double grace_s) const {
+    return unmatched_ && (remakes_ >= 2 || (remakes_ == 1 && now_s - since_ >= grace_s));
   }
 
  private:
   double first_s_, max_s_, wait_s_;
   bool unmatched_ = false;
-  double since_ = 0;  // unmatched since, when unmatched_
+  double since_ = 0;  // unmatched since, when unmatched_ (since the last remake, after one)
+  unsigned remakes_ = 0;  // since the last match
 };
 
 }  // namespace firl::dds

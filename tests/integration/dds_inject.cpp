@@ -41,6 +41,12 @@
 //       (dds.scope_by topic) for SECONDS. Prints "matched" each time a reader matches that writer
 //       after none did, and at the end "matches=M" (agent/agent_node.cpp makes its participant
 //       again when starved so, and its new reader matches anew). Exits 0.
+//   dds_inject lonely ID SECONDS NEARBY...
+//       The same coordinator, which also sends agent ID a perception every 100 ms (episode 0,
+//       rounds from 0, no neighbours) whose radio scope names the agents NEARBY, none of which
+//       exists: the agent's export readers of them never match. Ends with "matches=M
+//       perceptions=P decisions=D" (agent/agent_node.cpp makes its participant again when the
+//       readers of two neighbours, made again, still have not matched). Exits 0.
 //   dds_inject heartbeat ID TEXT SECONDS
 //       Plays agent ID linked the way agents built before they named their coordinator were: holds
 //       a perception reader in agent ID's partition and a decision writer (so a coordinator's
@@ -361,9 +367,11 @@ std::unique_ptr<firl::dds::Writer<M>> try_writer(firl::dds::Participant& p, cons
   }
 }
 
-int starve(uint32_t id, double seconds) {
+// starve (no `nearby`) and lonely (perceptions naming `nearby`, every 100 ms).
+int starve(uint32_t id, double seconds, const std::vector<uint32_t>* nearby = nullptr) {
   firl::dds::Participant p(dds_config(), "dds_inject");
-  say("starving agent " + std::to_string(id) + " (" + p.describe() + ")");
+  say((nearby ? "playing the coordinator of agent " : "starving agent ") + std::to_string(id) + " (" + p.describe() +
+      ")");
   firl::dds::Writer<Control> control_out(p);
   firl::dds::Writer<Perception> perception_out(p, "", firl::dds::agent_topic<Perception>(id),
                                                firl::dds::Delivery::kTransport);
@@ -378,7 +386,10 @@ int starve(uint32_t id, double seconds) {
   control_out.write(start);
   int matches = 0;
   bool was = false;
+  uint32_t round = 0;
+  size_t decisions = 0;
   const auto t0 = Clock::now();
+  auto next = t0;
   while (seconds_since(t0) < seconds) {
     const bool now = perception_out.matched() > 0;
     if (now && !was) {
@@ -386,9 +397,24 @@ int starve(uint32_t id, double seconds) {
       say("matched after " + std::to_string(seconds_since(t0)) + " s");
     }
     was = now;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (nearby && now && Clock::now() >= next) {
+      Perception q;
+      q.episode = 0;
+      q.round = round++;
+      q.run = start.run;
+      q.agent_id = id;
+      q.nearby = *nearby;
+      perception_out.write(q);
+      next = Clock::now() + std::chrono::milliseconds(100);
+    }
+    std::vector<Decision> ds;
+    decision_in.take(ds);
+    decisions += ds.size();
+    std::this_thread::sleep_for(std::chrono::milliseconds(nearby ? 10 : 50));
   }
-  say("matches=" + std::to_string(matches));
+  say("matches=" + std::to_string(matches) + (nearby ? " perceptions=" + std::to_string(round) +
+                                                       " decisions=" + std::to_string(decisions)
+                                                 : std::string()));
   return 0;
 }
 
@@ -469,6 +495,11 @@ int main(int argc, char** argv) {
                           argc == 7 ? std::atoi(argv[6]) : 0);
     if (mode == "watch" && argc == 3) return watch(std::atof(argv[2]));
     if (mode == "starve" && argc == 4) return starve(static_cast<uint32_t>(std::atoi(argv[2])), std::atof(argv[3]));
+    if (mode == "lonely" && argc >= 5) {
+      std::vector<uint32_t> nearby;
+      for (int i = 4; i < argc; ++i) nearby.push_back(static_cast<uint32_t>(std::atoi(argv[i])));
+      return starve(static_cast<uint32_t>(std::atoi(argv[2])), std::atof(argv[3]), &nearby);
+    }
     if (mode == "heartbeat" && argc == 5)
       return heartbeat(static_cast<uint32_t>(std::atoi(argv[2])), argv[3], std::atof(argv[4]));
     if (mode == "intrude" && (argc == 4 || argc == 5))
@@ -481,6 +512,6 @@ int main(int argc, char** argv) {
   std::fprintf(stderr,
                "usage: dds_inject attack N [TIMEOUT_S] | weights VERSION N [TIMEOUT_S] | wait-round R [TIMEOUT_S [AGENTS]] | "
                "wait-learner E R [TIMEOUT_S [PID SIGNAL]] | watch SECONDS | intrude VERSION SECONDS [EXPORT_PARTITION] | "
-               "starve ID SECONDS | heartbeat ID TEXT SECONDS\n");
+               "starve ID SECONDS | lonely ID SECONDS NEARBY... | heartbeat ID TEXT SECONDS\n");
   return 2;
 }

@@ -247,3 +247,43 @@ TEST(AgentProcess, StarvedAgentMakesItsParticipantAgain) {
   ASSERT_TRUE(std::regex_search(log, times, std::regex("the participant ([0-9]+) times"))) << log;
   EXPECT_GE(std::stoi(times[1]), 1) << log;
 }
+
+// (f) With the discovery-server profile, an agent whose readers of two neighbours' exports have
+// not matched, and still have not kSilentS (12 s) after being made again or were made again twice,
+// makes its participant again (the server's broken entry of dds/rematch.hpp; a 25-agent swarm
+// waited out the export deadline every round for two neighbours so, bench/HISTORY.md, session
+// 28): dds_inject lonely plays a coordinator whose perceptions scope agents 1-3, which do not
+// exist. The readers are made again after the rematch wait (2 s here) and 4 s later, then the
+// participant; the next time would be 60 s on.
+TEST(AgentProcess, ExportReadersRemadeInVainMakeTheParticipantAgain) {
+  const std::string dir = run_dir("agent_lonely");
+  const Env env = {{"FIRL_DOMAIN", "116"}, {"FIRL_INJECT_CONFIG", dir + "/agent.yaml"}};
+  std::ofstream(dir + "/agent.yaml")
+      << "seed: 11\nworld: {lattice_rows: 2, lattice_cols: 2}\nepisode: {rounds: 100000, episodes: 1}\n"
+         "agent: {policy: random}\n"
+         "dds: {profile: discovery-server, server: \"127.0.0.1:12116\", interfaces: [127.0.0.1], rematch_after_s: 2}\n";
+  std::ofstream(dir + "/server.xml") << launch::discovery_server_profile("127.0.0.1");
+  launch::Child server({"/usr/bin/fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p", "12116", "-x",
+                        dir + "/server.xml"},
+                       env, dir + "/server.log");
+  launch::Child agent({bin("firl-agent"), "--config", dir + "/agent.yaml", "--id", "0"}, env, dir + "/agent.log");
+  launch::Child coordinator({tests_bin("dds_inject"), "lonely", "0", "24", "1", "2", "3"}, env, dir + "/inject.log");
+  ASSERT_TRUE(coordinator.wait(50s)) << slurp(dir + "/inject.log");
+  const std::string out = slurp(dir + "/inject.log");
+  agent.stop(5s);
+  const std::string log = slurp(dir + "/agent.log");
+  EXPECT_EQ(agent.status(), 0) << log;
+  EXPECT_GE(count_lines_with(log, "made the export reader of agent 2 again: it had not matched"), 1u) << log;
+  EXPECT_EQ(count_lines_with(log, "making its DDS participant again: the export readers of 3 neighbours did not match "
+                                  "after being made again"),
+            1u)
+      << log;
+  // It decided on, before and after: the new participant's reader matched the perception writer.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("matches=([0-9]+) perceptions=([0-9]+) decisions=([0-9]+)"))) << out;
+  EXPECT_GE(std::stoi(m[1]), 2) << out << log;
+  EXPECT_GE(std::stoi(m[3]), 100) << out << log;
+  std::smatch times;
+  ASSERT_TRUE(std::regex_search(log, times, std::regex("the participant ([0-9]+) times"))) << log;
+  EXPECT_EQ(std::stoi(times[1]), 1) << log;
+}

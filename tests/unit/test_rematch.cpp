@@ -35,3 +35,27 @@ TEST(Rematch, AMatchStartsTheClockOverFromTheFirstWait) {
   EXPECT_FALSE(r.due(false, 39.9));
   EXPECT_TRUE(r.due(false, 40));   // 10 s later, not 20
 }
+
+TEST(Rematch, ARemakeThatStaysUnmatchedWasInVain) {
+  Rematch r(10, 64);
+  EXPECT_FALSE(r.due(false, 0));
+  EXPECT_FALSE(r.remade_in_vain(9, 0));  // never made again yet: not in vain, however long
+  EXPECT_TRUE(r.due(false, 10));         // made again at 10 s
+  EXPECT_FALSE(r.due(false, 21.9));
+  EXPECT_FALSE(r.remade_in_vain(21.9, 12));
+  EXPECT_TRUE(r.remade_in_vain(22, 12));  // the new one unmatched 12 s after
+  EXPECT_FALSE(r.due(true, 23));          // it matched after all
+  EXPECT_FALSE(r.remade_in_vain(100, 12));
+  EXPECT_FALSE(r.due(false, 30));         // lost its match: the count starts over
+  EXPECT_FALSE(r.remade_in_vain(45, 12));
+  EXPECT_TRUE(r.due(false, 40));
+  EXPECT_FALSE(r.remade_in_vain(51, 12));
+  EXPECT_TRUE(r.remade_in_vain(52, 12));
+  // A grace longer than the next wait: the second remake is in vain at once.
+  Rematch quick(2, 64);
+  EXPECT_FALSE(quick.due(false, 0));
+  EXPECT_TRUE(quick.due(false, 2));
+  EXPECT_FALSE(quick.remade_in_vain(5.9, 12));
+  EXPECT_TRUE(quick.due(false, 6));  // the next wait was 4 s
+  EXPECT_TRUE(quick.remade_in_vain(6, 12));
+}
