@@ -45,6 +45,26 @@ long long field_after(const std::string& text, const std::string& prefix, const 
   return -1;
 }
 
+// Agent 0 of a 2 x 2 lattice through its own discovery server at 127.0.0.1:12000 + domain, with
+// `rounds` rounds and a rematch wait of 2 s; the config is DIR/agent.yaml (dds_inject's too).
+struct ServedAgent {
+  ServedAgent(const std::string& dir, int domain, uint32_t rounds)
+      : env{{"FIRL_DOMAIN", std::to_string(domain)}, {"FIRL_INJECT_CONFIG", dir + "/agent.yaml"}},
+        server(server_argv(dir, domain, rounds), env, dir + "/server.log"),
+        agent({bin("firl-agent"), "--config", dir + "/agent.yaml", "--id", "0"}, env, dir + "/agent.log") {}
+  // Writes the config and the server's profile; the server's command line.
+  static std::vector<std::string> server_argv(const std::string& dir, int domain, uint32_t rounds) {
+    std::ofstream(dir + "/agent.yaml") << "seed: 11\nworld: {lattice_rows: 2, lattice_cols: 2}\nepisode: {rounds: "
+                                       << rounds << ", episodes: 1}\nagent: {policy: random}\n"
+                                       << "dds: {profile: discovery-server, server: \"127.0.0.1:" << 12000 + domain
+                                       << "\", interfaces: [127.0.0.1], rematch_after_s: 2}\n";
+    std::ofstream(dir + "/server.xml") << launch::discovery_server_profile("127.0.0.1");
+    return {"/usr/bin/fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p", std::to_string(12000 + domain), "-x",
+            dir + "/server.xml"};
+  }
+  Env env;
+  launch::Child server, agent;
+};
 }  // namespace
 
 TEST(AgentProcess, SurvivesMalformedInput) {
@@ -221,17 +241,9 @@ TEST(AgentProcess, BadCommandLinesExitTwo) {
 // participant, after the 5 s of silence and the rematch wait (2 s here).
 TEST(AgentProcess, StarvedAgentMakesItsParticipantAgain) {
   const std::string dir = run_dir("agent_starved");
-  const Env env = {{"FIRL_DOMAIN", "115"}, {"FIRL_INJECT_CONFIG", dir + "/agent.yaml"}};
-  std::ofstream(dir + "/agent.yaml")
-      << "seed: 11\nworld: {lattice_rows: 2, lattice_cols: 2}\nepisode: {rounds: 600, episodes: 1}\n"
-         "agent: {policy: random}\n"
-         "dds: {profile: discovery-server, server: \"127.0.0.1:12115\", interfaces: [127.0.0.1], rematch_after_s: 2}\n";
-  std::ofstream(dir + "/server.xml") << launch::discovery_server_profile("127.0.0.1");
-  launch::Child server({"/usr/bin/fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p", "12115", "-x",
-                        dir + "/server.xml"},
-                       env, dir + "/server.log");
-  launch::Child agent({bin("firl-agent"), "--config", dir + "/agent.yaml", "--id", "0"}, env, dir + "/agent.log");
-  launch::Child starve({tests_bin("dds_inject"), "starve", "0", "16"}, env, dir + "/inject.log");
+  ServedAgent served(dir, 115, 600);
+  launch::Child& agent = served.agent;
+  launch::Child starve({tests_bin("dds_inject"), "starve", "0", "16"}, served.env, dir + "/inject.log");
   ASSERT_TRUE(starve.wait(40s)) << slurp(dir + "/inject.log");
   const std::string out = slurp(dir + "/inject.log");
   agent.stop(5s);
@@ -257,17 +269,10 @@ TEST(AgentProcess, StarvedAgentMakesItsParticipantAgain) {
 // participant; the next time would be 60 s on.
 TEST(AgentProcess, ExportReadersRemadeInVainMakeTheParticipantAgain) {
   const std::string dir = run_dir("agent_lonely");
-  const Env env = {{"FIRL_DOMAIN", "116"}, {"FIRL_INJECT_CONFIG", dir + "/agent.yaml"}};
-  std::ofstream(dir + "/agent.yaml")
-      << "seed: 11\nworld: {lattice_rows: 2, lattice_cols: 2}\nepisode: {rounds: 100000, episodes: 1}\n"
-         "agent: {policy: random}\n"
-         "dds: {profile: discovery-server, server: \"127.0.0.1:12116\", interfaces: [127.0.0.1], rematch_after_s: 2}\n";
-  std::ofstream(dir + "/server.xml") << launch::discovery_server_profile("127.0.0.1");
-  launch::Child server({"/usr/bin/fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p", "12116", "-x",
-                        dir + "/server.xml"},
-                       env, dir + "/server.log");
-  launch::Child agent({bin("firl-agent"), "--config", dir + "/agent.yaml", "--id", "0"}, env, dir + "/agent.log");
-  launch::Child coordinator({tests_bin("dds_inject"), "lonely", "0", "24", "1", "2", "3"}, env, dir + "/inject.log");
+  ServedAgent served(dir, 116, 100000);
+  launch::Child& agent = served.agent;
+  launch::Child coordinator({tests_bin("dds_inject"), "lonely", "0", "24", "1", "2", "3"}, served.env,
+                            dir + "/inject.log");
   ASSERT_TRUE(coordinator.wait(50s)) << slurp(dir + "/inject.log");
   const std::string out = slurp(dir + "/inject.log");
   agent.stop(5s);
