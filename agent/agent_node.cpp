@@ -50,7 +50,8 @@ constexpr double kSilentS = 12.0;  // and seconds: past the DDS lease (10 s), wh
 constexpr uint32_t kSilentRemakes = 2;
 constexpr double kStarvedS = 5.0;
 // Export readers of two neighbours remade and still unmatched (dds/rematch.hpp) make the
-// participant again at most this often: after 60 s, then doubling waits up to 8 minutes.
+// participant again at once, then again at the earliest 60 s later, then after doubling waits up
+// to 8 minutes (the wait starts over once every export reader has matched).
 constexpr double kExportsRejoinFirstS = 60.0;
 constexpr double kExportsRejoinMaxS = 480.0;
 
@@ -486,14 +487,21 @@ struct AgentNode::Impl {
       r = make_neighbour_reader(u);
       remade("export reader of agent " + std::to_string(u));
     }
-    // Remade and unmatched still, for two neighbours: the server's entry of this participant is
-    // what is broken (dds/rematch.hpp), and this agent waits out the export deadline every round
-    // for those neighbours; a new participant is announced afresh. At doubling intervals: two
-    // neighbours gone for good (devices switched off) leave their readers unmatched too.
-    uint32_t in_vain = 0;
-    for (const auto& [u, rm] : rm_exports)
-      if (export_readers.count(u) && rm.remade_in_vain(t, kSilentS)) ++in_vain;
-    if (in_vain >= 2 && t >= exports_rejoin_at) {
+    // Never matched, remade and unmatched still, for two neighbours, once the rounds run: the
+    // server's entry of this participant is what is broken (dds/rematch.hpp), and this agent
+    // waits out the export deadline in every round with those neighbours; a new participant is
+    // announced afresh. Not before round 0 (a slow start batch leaves neighbours unmatched),
+    // and at doubling intervals: neighbours that never came (devices switched off before this
+    // agent started) leave their readers unmatched too. The interval starts over once every
+    // export reader has matched.
+    uint32_t in_vain = 0, unmatched = 0;
+    for (const auto& [u, r] : export_readers) {
+      if (r->matched() == 0) ++unmatched;
+      auto rm = rm_exports.find(u);
+      if (rm != rm_exports.end() && rm->second.remade_in_vain(t, kSilentS)) ++in_vain;
+    }
+    if (unmatched == 0) exports_rejoin_wait = kExportsRejoinFirstS;
+    if (in_vain >= 2 && rounds_run > 0 && t >= exports_rejoin_at) {
       rejoin_why =
           "the export readers of " + std::to_string(in_vain) + " neighbours did not match after being made again";
       exports_rejoin_at = t + exports_rejoin_wait;

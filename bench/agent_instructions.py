@@ -26,7 +26,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from agent_threads import Swarm, lines, participants_per_host, tree  # noqa: E402
+from agent_threads import Swarm, lattice, lines, participants_per_host, tree  # noqa: E402
 
 
 def cmdline(pid):
@@ -71,13 +71,8 @@ def main():
     ap.add_argument("--domain", type=int, default=225)
     ap.add_argument("--world", default="", help='more world keys, e.g. "comm_range: 400"')
     a = ap.parse_args()
-    rows = int(a.agents ** 0.5)
-    while a.agents >= 2 and a.agents % rows:
-        rows -= 1
-    cols = a.agents // rows if a.agents >= 2 else 1
-    agent = a.agent if a.agent >= 0 else (rows // 2) * cols + cols // 2
     for bad, what in ((a.agents < 2, f"--agents {a.agents}: at least 2"),
-                      (not 0 <= agent < a.agents, f"--agent {a.agent}: one of the swarm's 0-{a.agents - 1}"),
+                      (a.agent >= a.agents, f"--agent {a.agent}: one of the swarm's 0-{a.agents - 1}"),
                       (a.rounds < 1, f"--rounds {a.rounds}: at least 1"),
                       (not (math.isfinite(a.seconds) and 0 < a.seconds <= 600), f"--seconds {a.seconds}: in (0, 600]"),
                       (not (math.isfinite(a.settle) and 0 <= a.settle <= 600), f"--settle {a.settle}: in [0, 600]"),
@@ -98,6 +93,8 @@ def main():
 
     out = tempfile.mkdtemp(prefix="firl-agent-instructions.")
     cg = os.path.join(out, "callgrind.out")
+    rows, cols = lattice(a.agents)
+    agent = a.agent if a.agent >= 0 else (rows // 2) * cols + cols // 2
     prefix = (f"agent_prefix: [valgrind, --tool=callgrind, --instr-atstart=no, --separate-threads=yes, "
               f"\"--callgrind-out-file={cg}\"], prefix_agents: [{agent}]")
     swarm = Swarm(firl, out, "swarm", a.agents, a.rounds, a.world, a.domain, launch_keys=prefix)
@@ -133,6 +130,9 @@ def main():
         m = re.findall(r"exports heard ([0-9.]+)", f.read())
         if m:
             heard = float(m[-1])
+    if math.isnan(heard):
+        print(f"(agent {agent} left no exports-heard line: its exit was cut short; the per-message figure "
+              f"is unknown)")
     print(f"N = {a.agents}: agent {agent} under callgrind for {t1 - t0:.1f} s: {rounds} rounds "
           f"({rounds / (t1 - t0):.1f} rounds/s); it heard {heard:.2f} exports a round")
     fmt = "{:<8} {:>16} {:>14}"

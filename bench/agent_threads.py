@@ -109,6 +109,14 @@ def window(before, after, seconds):
     return n, {i: (1000.0 * c / HZ / n / seconds, v / n / seconds, iv / n / seconds) for i, (c, v, iv) in slots.items()}
 
 
+def lattice(n):
+    """(rows, cols) of the swarm's lattice for n >= 1 agents: the most nearly square."""
+    rows = int(n ** 0.5)
+    while n % rows:
+        rows -= 1
+    return rows, n // rows
+
+
 def participants_per_host(domain):
     """The participants of one host whose ports fit in `domain` (dds::participants_per_host)."""
     return max(0, (65535 - (7400 + 250 * domain + 11)) // 2 + 1)
@@ -127,9 +135,7 @@ class Swarm:
     walk, in its own DDS domain; stop() ends it and kills by pid whatever it leaves behind."""
 
     def __init__(self, firl, out, name, n, rounds, world_keys, domain, dds_keys="", launch_keys=""):
-        rows = int(n ** 0.5)
-        while n % rows:
-            rows -= 1
+        rows, _ = lattice(n)
         self.firl, self.domain = firl, domain
         self.run = os.path.join(out, "run" if name == "swarm" else f"run-{name}")
         self.yaml = os.path.join(out, f"{name}.yaml")

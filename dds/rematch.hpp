@@ -39,6 +39,7 @@ class Rematch {
     if (first_s_ <= 0) return false;
     if (matched) {
       unmatched_ = false;
+      ever_matched_ = true;
       wait_s_ = first_s_;
       remakes_ = 0;
       return false;
@@ -54,12 +55,13 @@ class Rematch {
     ++remakes_;
     return true;
   }
-  // Whether making the endpoint again did not help: since it last matched, due() has said so
-  // twice, or once and it has gone `grace_s` unmatched since. A Fast DDS 2.9 discovery server can
-  // keep a participant's entry broken so (Fast-DDS#5780): its remade endpoints are announced to
-  // the same entry, and only a new participant is heard.
+  // Whether making an endpoint that never matched again did not help: due() has said so twice,
+  // or once and it has gone `grace_s` unmatched since. A Fast DDS 2.9 discovery server can keep a
+  // participant's entry broken so (Fast-DDS#5780): its remade endpoints are announced to the
+  // same entry, and only a new participant is heard. One that matched once and lost its match
+  // (its peer died) never counts.
   bool remade_in_vain(double now_s, double grace_s) const {
-    return unmatched_ && (remakes_ >= 2 || (remakes_ == 1 && now_s - since_ >= grace_s));
+    return !ever_matched_ && unmatched_ && (remakes_ >= 2 || (remakes_ == 1 && now_s - since_ >= grace_s));
   }
 
  private:
@@ -67,6 +69,7 @@ class Rematch {
   bool unmatched_ = false;
   double since_ = 0;  // unmatched since, when unmatched_ (since the last remake, after one)
   unsigned remakes_ = 0;  // since the last match
+  bool ever_matched_ = false;
 };
 
 }  // namespace firl::dds

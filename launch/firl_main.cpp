@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -155,12 +156,18 @@ class Progress {
 // Where a config came from, for messages.
 std::string source_of(const config::Config& cfg) { return cfg.source.empty() ? std::string("config") : cfg.source; }
 
+// Whether `path` is a regular file this process may execute.
+bool executable_file(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) && ::access(path.c_str(), X_OK) == 0;
+}
+
 // The executable `name` in a folder of $PATH; "" when there is none.
 std::string on_path(const std::string& name) {
   const char* path = std::getenv("PATH");
   std::stringstream dirs(path ? path : "/usr/bin");
   for (std::string d; std::getline(dirs, d, ':');)
-    if (!d.empty() && ::access((d + "/" + name).c_str(), X_OK) == 0) return d + "/" + name;
+    if (!d.empty() && executable_file(d + "/" + name)) return d + "/" + name;
   return "";
 }
 
@@ -180,9 +187,12 @@ void plan_agent_prefix(const config::Config& cfg, launch::SwarmPlan& plan) {
     const std::string found = on_path(exe);
     if (found.empty()) throw std::runtime_error(where + "'" + exe + "' is not on PATH");
     exe = found;
-  } else if (::access(exe.c_str(), X_OK) != 0) {
+  } else if (!executable_file(exe)) {
     throw std::runtime_error(where + "'" + exe + "' is not an executable file");
+  } else {
+    exe = fs::absolute(exe).string();
   }
+  // The config's check knew the world of the file; `firl eval --agents N` changes it after.
   for (uint32_t id : la.prefix_agents) {
     if (id >= plan.num_agents)
       throw std::runtime_error(source_of(cfg) + ": launch.prefix_agents: agent " +

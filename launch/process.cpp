@@ -108,8 +108,11 @@ bool Child::wait(std::chrono::duration<double> timeout) {
   return true;
 }
 
+// To the child's process group (the child made its own, setpgid at start), so that what it
+// forked gets the signal too (an agent under a launch prefix that runs it rather than exec'ing
+// it: time, strace -f); to the child alone before it has made its group.
 void Child::signal(int sig) {
-  if (pid_ > 0 && running()) ::kill(pid_, sig);
+  if (pid_ > 0 && running() && ::kill(-pid_, sig) != 0) ::kill(pid_, sig);
 }
 
 int Child::stop(std::chrono::duration<double> grace) {

@@ -45,7 +45,8 @@
 //       The same coordinator, which also sends agent ID a perception every 100 ms (episode 0,
 //       rounds from 0, no neighbours) whose radio scope names the agents NEARBY, none of which
 //       exists: the agent's export readers of them never match. Ends with "matches=M
-//       perceptions=P decisions=D" (agent/agent_node.cpp makes its participant again when the
+//       perceptions=P decisions=D since_last_match=S" (S: decisions heard since the perception
+//       writer last matched anew; agent/agent_node.cpp makes its participant again when the
 //       readers of two neighbours, made again, still have not matched). Exits 0.
 //   dds_inject heartbeat ID TEXT SECONDS
 //       Plays agent ID linked the way agents built before they named their coordinator were: holds
@@ -387,13 +388,14 @@ int starve(uint32_t id, double seconds, const std::vector<uint32_t>* nearby = nu
   int matches = 0;
   bool was = false;
   uint32_t round = 0;
-  size_t decisions = 0;
+  size_t decisions = 0, since_match = 0;  // decisions in all, and since the last new match
   const auto t0 = Clock::now();
   auto next = t0;
   while (seconds_since(t0) < seconds) {
     const bool now = perception_out.matched() > 0;
     if (now && !was) {
       ++matches;
+      since_match = 0;
       say("matched after " + std::to_string(seconds_since(t0)) + " s");
     }
     was = now;
@@ -410,10 +412,12 @@ int starve(uint32_t id, double seconds, const std::vector<uint32_t>* nearby = nu
     std::vector<Decision> ds;
     decision_in.take(ds);
     decisions += ds.size();
+    since_match += ds.size();
     std::this_thread::sleep_for(std::chrono::milliseconds(nearby ? 10 : 50));
   }
   say("matches=" + std::to_string(matches) + (nearby ? " perceptions=" + std::to_string(round) +
-                                                       " decisions=" + std::to_string(decisions)
+                                                       " decisions=" + std::to_string(decisions) +
+                                                       " since_last_match=" + std::to_string(since_match)
                                                  : std::string()));
   return 0;
 }

@@ -285,9 +285,11 @@ TEST(AgentProcess, ExportReadersRemadeInVainMakeTheParticipantAgain) {
       << log;
   // It decided on, before and after: the new participant's reader matched the perception writer.
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(out, m, std::regex("matches=([0-9]+) perceptions=([0-9]+) decisions=([0-9]+)"))) << out;
+  ASSERT_TRUE(std::regex_search(
+      out, m, std::regex("matches=([0-9]+) perceptions=([0-9]+) decisions=([0-9]+) since_last_match=([0-9]+)")))
+      << out;
   EXPECT_GE(std::stoi(m[1]), 2) << out << log;
-  EXPECT_GE(std::stoi(m[3]), 100) << out << log;
+  EXPECT_GE(std::stoi(m[4]), 10) << out << log;  // decisions of the new participant
   std::smatch times;
   ASSERT_TRUE(std::regex_search(log, times, std::regex("the participant ([0-9]+) times"))) << log;
   EXPECT_EQ(std::stoi(times[1]), 1) << log;

@@ -359,6 +359,42 @@ TEST(Launch, AgentsOfPrefixAgentsStartUnderTheAgentPrefix) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/run-bad/logs/coordinator.log")) << "a process was started";
 }
 
+// A prefix that runs the agent in a child of its own rather than exec'ing it (time, strace -f):
+// a launch that ends stops the agents too, through the prefix's process group. Here the
+// coordinator is killed (no restarts), so no shutdown message tells the agents to go: only the
+// launch's signal does.
+TEST(Launch, AgentsUnderAForkingPrefixStopWithTheLaunch) {
+  const std::string dir = run_dir("launch_forking_prefix");
+  const std::string cfg = write_config(
+      dir, "world: {lattice_rows: 2, lattice_cols: 2}\nepisode: {rounds: 100000, episodes: 1}\n"
+           "agent: {policy: field-following}\nlaunch: {mode: eval, max_restarts: 0, out: " + dir +
+               "/run, agent_prefix: [sh, -c, '\"$@\"; exit $?', wrapper]}\n");
+  launch::Child firl({bin("firl"), "launch", cfg}, {{"FIRL_DOMAIN", "159"}}, dir + "/firl.log");
+  std::set<pid_t> agents;  // the wrappers' children
+  ASSERT_TRUE(eventually(
+      [&] {
+        agents.clear();
+        for (pid_t w : children_of(firl.pid()))
+          if (cmdline(w).find("sh -c") != std::string::npos)
+            for (pid_t a : children_of(w))
+              if (cmdline(a).find("firl-agent") != std::string::npos) agents.insert(a);
+        return agents.size() == 4 && count_lines_with(slurp(dir + "/run/steps.csv"), "0,") > 5;
+      },
+      std::chrono::seconds(60)))
+      << agents.size() << " agents under their wrappers; " << slurp(dir + "/firl.log");
+  pid_t coordinator = -1;
+  for (pid_t p : children_of(firl.pid()))
+    if (cmdline(p).find("firl-coordinator") != std::string::npos) coordinator = p;
+  ASSERT_GT(coordinator, 0);
+  ASSERT_EQ(::kill(coordinator, SIGKILL), 0);
+  ASSERT_TRUE(firl.wait(std::chrono::seconds(30))) << slurp(dir + "/firl.log");
+  EXPECT_NE(firl.status(), 0) << slurp(dir + "/firl.log");
+  for (pid_t a : agents) {
+    EXPECT_TRUE(eventually([&] { return !alive(a); }, std::chrono::seconds(5))) << "agent " << a << " still alive";
+    if (alive(a)) ::kill(a, SIGKILL);  // this test's own processes, by pid
+  }
+}
+
 TEST(Launch, BadCommandLinesNameTheArgument) {
   const std::string dir = run_dir("launch_cli");
   launch::Child a({bin("firl"), "train", "--episodes", "zero"}, {}, dir + "/a.log");

@@ -46,12 +46,11 @@ TEST(Rematch, ARemakeThatStaysUnmatchedWasInVain) {
   EXPECT_TRUE(r.remade_in_vain(22, 12));  // the new one unmatched 12 s after
   EXPECT_FALSE(r.due(true, 23));          // it matched after all
   EXPECT_FALSE(r.remade_in_vain(100, 12));
-  EXPECT_FALSE(r.due(false, 30));         // lost its match: the count starts over
-  EXPECT_FALSE(r.remade_in_vain(45, 12));
+  EXPECT_FALSE(r.due(false, 30));         // lost its match (its peer died): never in vain again
   EXPECT_TRUE(r.due(false, 40));
-  EXPECT_FALSE(r.remade_in_vain(51, 12));
-  EXPECT_TRUE(r.remade_in_vain(52, 12));
-  // A grace longer than the next wait: the second remake is in vain at once.
+  EXPECT_TRUE(r.due(false, 60));
+  EXPECT_FALSE(r.remade_in_vain(100, 12));
+  // Never matched, and a grace longer than the next wait: the second remake is in vain at once.
   Rematch quick(2, 64);
   EXPECT_FALSE(quick.due(false, 0));
   EXPECT_TRUE(quick.due(false, 2));
