@@ -44,13 +44,21 @@ if want 3; then
   ends=("${ns[0]}"); [[ ${#ns[@]} -gt 1 ]] && ends+=("${ns[-1]}")
   threads_log=$(mktemp /tmp/firl-bench-threads.XXXXXX)
   threads_out=$(mktemp /tmp/firl-bench-threads-out.XXXXXX)
-  agent_threads() {  # LABEL ARGS...: one agent_threads.py run; its table to stdout, its cost line kept
-    local label=$1; shift
-    if bench/agent_threads.py --build "$BUILD" --domain $(( 224 + $$ % 6 )) "$@" 2>>"$threads_log" | tee "$threads_out.run"; then
-      { grep -m1 "^per agent and round:" "$threads_out.run" || true; } | awk -v l="$label" '{print l, $5}' >> "$threads_out"
+  kept_run() {  # SCRIPT LABEL PATTERN FIELD ARGS...: one run of bench/SCRIPT, its output to stdout;
+    # field FIELD of its line starting with PATTERN is kept under LABEL
+    local script=$1 label=$2 pattern=$3 field=$4; shift 4
+    if "bench/$script" --build "$BUILD" --domain $(( 224 + $$ % 6 )) "$@" 2>>"$threads_log" | tee "$threads_out.run"; then
+      { grep -m1 "^$pattern" "$threads_out.run" || true; } | awk -v l="$label" -v f="$field" '{print l, $f}' >> "$threads_out"
     else
-      echo "$label: agent_threads.py failed (see $threads_log)"
+      echo "$label: $script failed (see $threads_log)"
     fi
+  }
+  agent_threads() { local label=$1; shift; kept_run agent_threads.py "$label" "per agent and round:" 5 "$@"; }
+  same_work() {  # WHAT LABEL_A LABEL_B FORMAT: the kept figures of the first N (wide radio) and the last
+    awk -v what="$1" -v a="$2" -v b="$3" -v f="$4" -v na="${ends[0]}" -v nb="${ends[1]}" -v r="$radio" \
+      '$1 == a {x = $2} $1 == b {y = $2}
+       END {if (x > 0 && y > 0) printf "%s at the same neighbourhoods: N = %s (%d m radio) " f ", N = %s " f ": %.2fx\n", what, na, r, x, nb, y, y / x}' \
+      "$threads_out"
   }
   for n in "${ends[@]}"; do agent_threads "$n" --agents "$n"; done
   # The same work at both ends: N = 25's lattice with a 400 m radio gives its agents about N = 200's
@@ -59,22 +67,15 @@ if want 3; then
     radio=400
     echo "N = ${ends[0]} again, with a $radio m radio (about N = ${ends[1]}'s neighbourhoods):"
     agent_threads "${ends[0]}w" --agents "${ends[0]}" --world "comm_range: $radio"
-    awk -v a="${ends[0]}w" -v b="${ends[1]}" -v r="$radio" '$1 == a {x = $2} $1 == b {y = $2}
-      END {if (x > 0 && y > 0) printf "per-agent CPU per round at the same neighbourhoods: N = %s (%d m radio) %.4f ms, N = %s %.4f ms: %.2fx\n", substr(a, 1, length(a) - 1), r, x, b, y, y / x}' "$threads_out"
+    same_work "per-agent CPU per round" "${ends[0]}w" "${ends[1]}" "%.4f ms"
     # The same two agents' work, counted: instructions per round under callgrind (one agent each:
     # an edge agent of N = 25, which with the 400 m radio hears about what N = 200's centre agent does).
     if command -v valgrind >/dev/null && command -v callgrind_control >/dev/null; then
       echo "instructions per round of one agent at each end (agent_instructions.py, callgrind):"
-      for end in "${ends[0]}w" "${ends[1]}"; do
-        if [[ $end == *w ]]; then args=(--agents "${end%w}" --agent 2 --world "comm_range: $radio"); else args=(--agents "$end"); fi
-        if bench/agent_instructions.py --build "$BUILD" --domain $(( 224 + $$ % 6 )) "${args[@]}" 2>>"$threads_log" | tee "$threads_out.run"; then
-          { grep -m1 "^instructions per agent and round:" "$threads_out.run" || true; } | awk -v l="i$end" '{print l, $6}' >> "$threads_out"
-        else
-          echo "$end: agent_instructions.py failed (see $threads_log)"
-        fi
-      done
-      awk -v a="i${ends[0]}w" -v b="i${ends[1]}" -v r="$radio" '$1 == a {x = $2} $1 == b {y = $2}
-        END {if (x > 0 && y > 0) printf "per-agent instructions per round at the same neighbourhoods: N = %s (%d m radio) %.1f K, N = %s %.1f K: %.2fx\n", substr(a, 2, length(a) - 2), r, x, substr(b, 2), y, y / x}' "$threads_out"
+      kept_run agent_instructions.py "i${ends[0]}w" "instructions per agent and round:" 6 \
+        --agents "${ends[0]}" --agent 2 --world "comm_range: $radio"
+      kept_run agent_instructions.py "i${ends[1]}" "instructions per agent and round:" 6 --agents "${ends[1]}"
+      same_work "per-agent instructions per round" "i${ends[0]}w" "i${ends[1]}" "%.1f K"
     else
       echo "(no valgrind: the instruction counts of agent_instructions.py are left out; scripts/install_deps.sh installs it)"
     fi

@@ -41,7 +41,6 @@ class Rematch {
       unmatched_ = false;
       ever_matched_ = true;
       wait_s_ = first_s_;
-      remakes_ = 0;
       return false;
     }
     if (!unmatched_) {
@@ -68,7 +67,7 @@ class Rematch {
   double first_s_, max_s_, wait_s_;
   bool unmatched_ = false;
   double since_ = 0;  // unmatched since, when unmatched_ (since the last remake, after one)
-  unsigned remakes_ = 0;  // since the last match
+  unsigned remakes_ = 0;  // due() said so (counts for remade_in_vain only while never matched)
   bool ever_matched_ = false;
 };
 
